@@ -219,9 +219,11 @@ class SimConfig:
     flight: FlightConfig = field(default_factory=FlightConfig)
     duration: float = 30.0  # s
     seed: int = 0  # drives every random stream of the run (turbulence, sensor noise)
-    # What a diverging run (a lost vehicle) does: "error" raises SimulationDiverged (the CLI
-    # default); "truncate" keeps the finite record up to the last whole sample before the
-    # divergence and marks it in the metadata (``status``), so a study can go on and report it.
+    # What a run that diverges numerically or leaves controlled flight (tilt > 1 rad or altitude
+    # error > 5 m, hexfdi/sim/simulate.py LOST_*) does: "error" raises SimulationDiverged /
+    # VehicleLost (the CLI default); "truncate" keeps the record up to the last whole sample
+    # before the loss and marks it in the metadata (``status``), so a study can go on and
+    # report it.
     on_divergence: str = "error"
 
 

@@ -50,11 +50,27 @@ test-fault-r1-d100-v4-m2): the five-rotor trim has rotor 4 at only 130–230 rad
 it to omega_min (t ≈ 8.4 s), the free set {2, 3, 5, 6} couples pitch and yaw, the mixer gives yaw
 up, the body yaws (r → −0.9 rad/s), the body-axis speed loop chases the rotating frame (v → 9.5
 m/s), its roll demand saturated the rotors and the vehicle fell 16.7 m. With the limits: 0.75 m
-altitude error over 30 s (rotor 6: 3.5 → 1.77 m, rotor 2: 0.23 m), but the spin itself remains
-(|r| ≤ 2.2 rad/s for ≈ 12 s, heading drifts ≈ 25 rad): with rotor 4 clipped at zero a positive
-yaw moment needs rotors 3, 5 up and 2, 6 down, a nose-down pitch only rotor 4 could cancel.
-The ±1 m/s limit failed the calm rotor-6 loss requirement (|u − 6| = 0.28 m/s at 3 s): the v
-integrator removes the phantom-rotor roll offset and needs the larger error.
+altitude error over 30 s. The ±1 m/s limit failed the calm rotor-6 loss requirement
+(|u − 6| = 0.28 m/s at 3 s): the v integrator removes the phantom-rotor roll offset and needs
+the larger error.
+
+Spin regime (R_SPIN_0, R_SPIN_1, E_UV_SPIN): once a complete or 90 % loss leaves four rotors
+that cannot separate yaw from pitch or roll (the opposite rotor clipped at omega_min; for a
+PNPNPN hexacopter in hover, yaw balance after one loss needs the opposite rotor at exactly zero
+thrust), the body spins up. Tracking *body-axis* speeds in a frame yawing at |r| ≈ 1–4 rad/s is
+meaningless: the commanded direction rotates with the body, and the ±2 m/s errors above still
+demanded ≈ 0.4 rad of tilt; at 4 kg that saturated the rotors and the vehicle tumbled. So the
+speed-error limit blends linearly from E_UV_MAX at |r| = R_SPIN_0 to E_UV_SPIN at R_SPIN_1, the
+heading-error limit from E_PSI_MAX to 0, and the u, v integrators are held while |r| > R_SPIN_0:
+the vehicle keeps altitude and attitude ("relaxed hover") and drifts in speed until the spin
+stops. The yaw spin itself is physics of this rotor layout, not removed. Measured on the 66
+Table 1 scenarios with d ≥ 0.8, 4–5 m/s, severe turbulence: before, 4 tumbled (tilt > 1 rad,
+falls of 420–1470 m) and 26 spun (|r| > 0.5 rad/s); with the spin regime none is lost, the
+worst tilt is 0.81 rad and the worst altitude error 1.84 m. Over all 228 scenarios with
+d ≥ 0.7: 2 still leave controlled flight (test-fault-r6-d100-v8-m4, train-fault-r2-d90-v6-m4:
+heavy and fast, four rotors at omega_max while spinning; simulate.py's LOST_* limits end
+their records), 59 spin. The calm complete losses at 6 m/s, 3 kg peak at |r| = 0.33–0.40 rad/s,
+below R_SPIN_0.
 
 Python side::
 
@@ -116,6 +132,11 @@ CACHE_VERSION = "3"
 # docstring "Saturated regime"): the speed and heading errors the law acts on are clipped here
 E_UV_MAX = 2.0  # m/s; 1.0 failed the calm rotor-6 recovery (docstring)
 E_PSI_MAX = 0.5  # rad
+# spin regime (docstring): from |r| = R_SPIN_0 to R_SPIN_1 the speed-error limit blends from
+# E_UV_MAX to E_UV_SPIN and the heading-error limit from E_PSI_MAX to 0
+R_SPIN_0 = 0.5  # rad/s; above the calm complete-loss transients
+R_SPIN_1 = 1.0  # rad/s
+E_UV_SPIN = 0.2  # m/s
 
 
 @dataclass(frozen=True)
@@ -398,15 +419,18 @@ def control_law(x12, z, cmd, speeds, x_trim, c_trim, K, out_c, out_e):
     i, f = _bracket(speeds, x12[6])
     g = 1.0 - f
     dx = np.empty(18)
-    dx[0] = min(max(x12[6] - cmd[0], -E_UV_MAX), E_UV_MAX)
-    dx[1] = min(max(x12[7] - cmd[1], -E_UV_MAX), E_UV_MAX)
+    sp = min(max((abs(x12[11]) - R_SPIN_0) / (R_SPIN_1 - R_SPIN_0), 0.0), 1.0)
+    e_uv = (1.0 - sp) * E_UV_MAX + sp * E_UV_SPIN
+    e_psi = E_PSI_MAX * (1.0 - sp)
+    dx[0] = min(max(x12[6] - cmd[0], -e_uv), e_uv)
+    dx[1] = min(max(x12[7] - cmd[1], -e_uv), e_uv)
     dx[2] = x12[8] - (g * x_trim[i, 2] + f * x_trim[i + 1, 2])
     dx[3] = x12[9]
     dx[4] = x12[10]
     dx[5] = x12[11]
     dx[6] = x12[3] - (g * x_trim[i, 6] + f * x_trim[i + 1, 6])
     dx[7] = x12[4] - (g * x_trim[i, 7] + f * x_trim[i + 1, 7] + cmd[4])
-    dx[8] = min(max(wrap_angle(x12[5] - cmd[3]), -E_PSI_MAX), E_PSI_MAX)
+    dx[8] = min(max(wrap_angle(x12[5] - cmd[3]), -e_psi), e_psi)
     dx[9] = x12[2] - cmd[2]
     for k in range(4):
         dx[10 + k] = z[k]
@@ -431,7 +455,8 @@ def integrator_rates(e, x12, speeds, K, mixer, omega_cmd, omega_min, omega_max, 
     """ż = e, except (anti-windup) while the mixer cannot realise the demand an integrator acts
     through: the heading integrator is held while the yaw channel is given up
     (MIX_YAW_REDUCED or MIX_UNREALISED), the u, v and altitude integrators while collective,
-    roll or pitch are (MIX_UNREALISED).
+    roll or pitch are (MIX_UNREALISED), and the u, v integrators while the body spins
+    (|r| > R_SPIN_0: body-axis speed errors rotate with the body; docstring "Spin regime").
 
     A clipped rotor by itself holds nothing: ``airframe.mix`` re-allocates its deficit to the
     free rotors, which realise the whole demand as long as they span the four channels. The
@@ -446,6 +471,9 @@ def integrator_rates(e, x12, speeds, K, mixer, omega_cmd, omega_min, omega_max, 
         out_zdot[k] = e[k]
     if mix_flags & (MIX_YAW_REDUCED | MIX_UNREALISED):
         out_zdot[3] = 0.0
+    if abs(x12[11]) > R_SPIN_0:
+        out_zdot[0] = 0.0
+        out_zdot[1] = 0.0
     if mix_flags & MIX_UNREALISED:
         out_zdot[0] = 0.0
         out_zdot[1] = 0.0

@@ -49,7 +49,22 @@ class SimulationDiverged(RuntimeError):  # noqa: N818 - the name the project use
                          f"{value:.6g} (non-finite or beyond sim.integrator.divergence_limit)")
 
 
-LOST_TILT = 1.0  # rad (57°): beyond this bank or pitch a record is no longer controlled flight
+class VehicleLost(SimulationDiverged):
+    """The vehicle left controlled flight (tilt or altitude error beyond the LOST_* limits)
+    while the integration itself stayed finite."""
+
+    def __init__(self, t: float, state: str, value: float, limit: float, unit: str,
+                 scenario_id: str):
+        self.t, self.state, self.value = t, state, value
+        RuntimeError.__init__(self, f"simulation '{scenario_id}' lost control at t = {t:.1f} s: "
+                              f"{state} = {value:.3g} {unit} (limit {limit:g} {unit})")
+
+
+# beyond these a record is no longer controlled flight and must not reach a training or test
+# window. The worst controlled excursions measured over the Table 1 grid (severe turbulence,
+# complete losses at 4–5 m/s, 2–4 kg) are 0.81 rad and 1.84 m (controller.py, "Spin regime").
+LOST_TILT = 1.0  # rad (57°), |φ| or |θ|
+LOST_ALTITUDE = 5.0  # m, |altitude − commanded altitude|
 
 
 @dataclass(frozen=True)
@@ -102,6 +117,21 @@ def _subtract_tare(df: pd.DataFrame, tare: tuple[np.ndarray, np.ndarray]) -> Non
         df[f"strain_in_{i + 1}"] -= tare[1][i]
 
 
+def _first_lost_sample(rec: np.ndarray, altitude: float):
+    """(index of the first fs-rate sample beyond a LOST_* limit, (state, value, limit, unit)),
+    or (None, None) if the record stays in controlled flight."""
+    cols = model.OUTPUT_COLUMNS
+    checks = (("phi", np.abs(rec[:, cols.index("phi")]), LOST_TILT, "rad"),
+              ("theta", np.abs(rec[:, cols.index("theta")]), LOST_TILT, "rad"),
+              ("altitude error", np.abs(-rec[:, cols.index("Z")] - altitude), LOST_ALTITUDE, "m"))
+    first, what = None, None
+    for name, v, limit, unit in checks:
+        over = np.flatnonzero(v > limit)
+        if over.size and (first is None or over[0] < first):
+            first, what = int(over[0]), (name, float(v[over[0]]), limit, unit)
+    return first, what
+
+
 def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> SimResult:
     """Run one scenario: ``cfg`` is a composed config (``hexfdi.config.compose``) or a SimConfig.
 
@@ -114,26 +144,29 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
     rec, full, (code, step, idx, value) = model.run_pack(mp)
     fs = float(sim.sensors.fs)
     status = "ok"
+    lost: SimulationDiverged | None = None
+    n_keep = rec.shape[0]
+    n_full = None if full is None else full.shape[0]
     if code != 0:
         name = mp.names[idx] if 0 <= idx < len(mp.names) else f"state[{idx}]"
         lost = SimulationDiverged(step * mp.dt, name, float(value), sid)
-        if getattr(sim, "on_divergence", "error") != "truncate":
-            raise lost
-        # keep only whole output intervals that ended before the divergence step, and none
-        # after the vehicle first tilted beyond LOST_TILT (the tumble before a numerical
-        # divergence is not controlled flight and must not reach a training window)
+        # whole output intervals that ended before the divergence step
         n_keep = max(0, min(mp.n_records, int(math.floor(step * mp.dt * fs + 1e-9)) - 1))
-        i_phi = model.OUTPUT_COLUMNS.index("phi")
-        i_theta = model.OUTPUT_COLUMNS.index("theta")
-        tilted = np.flatnonzero((np.abs(rec[:n_keep, i_phi]) > LOST_TILT)
-                                | (np.abs(rec[:n_keep, i_theta]) > LOST_TILT))
-        if tilted.size:
-            n_keep = int(tilted[0])
-        rec = rec[:n_keep]
-        full = None if full is None else full[: step]
-        status = str(lost)
-        if n_keep == 0:
+        n_full = None if full is None else step
+    # a loss of control before (or without) a numerical divergence: the first sample beyond
+    # LOST_TILT / LOST_ALTITUDE ends the controlled record
+    k_lost, what = _first_lost_sample(rec[:n_keep], float(sim.flight.altitude))
+    if k_lost is not None:
+        name, value, limit, unit = what
+        lost = VehicleLost((k_lost + 1) / fs, name, value, limit, unit, sid)
+        n_keep = k_lost
+        n_full = None if full is None else min(n_full, int(round(k_lost / (fs * mp.dt))) + 1)
+    if lost is not None:
+        if getattr(sim, "on_divergence", "error") != "truncate" or n_keep == 0:
             raise lost
+        rec = rec[:n_keep]
+        full = None if full is None else full[:n_full]
+        status = str(lost)
     t = np.arange(1, rec.shape[0] + 1) / fs
     truth = _frame(t, rec)
     tare = ground_tare_strain(mp) if sim.sensors.tare else None

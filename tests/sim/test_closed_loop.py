@@ -103,3 +103,21 @@ def test_worst_corner_complete_loss_in_severe_turbulence_holds_altitude():
     sc = {s.id: s for s in expand_grid(cfg.grid)}
     df = simulate(compose(["grid=table1", *sc["test-fault-r1-d100-v4-m2"].overrides()]))
     assert np.abs(df.Z - df.Z.iloc[0]).max() < 2.0
+
+
+@pytest.mark.parametrize("sid", ["train-fault-r1-d90-v4-m4", "train-fault-r2-d90-v5-m4",
+                                 "train-fault-r1-d90-v5-m3", "test-fault-r6-d100-v5-m4"])
+def test_table1_spinning_losses_stay_in_controlled_flight(sid):
+    """Four Table 1 scenarios that tumbled (tilt > 1 rad, falls of 420–1470 m) before the
+    controller's spin regime; the vehicle still yaws (|r| up to ≈ 4 rad/s: four of the five
+    remaining rotors cannot separate yaw from pitch or roll) but holds attitude and altitude.
+    Measured with the spin regime: tilt ≤ 0.81 rad, altitude error ≤ 1.84 m."""
+    from hexfdi.scenarios import expand_grid
+    from hexfdi.sim.simulate import simulate_detailed
+
+    sc = {s.id: s for s in expand_grid(compose(["grid=table1"]).grid)}
+    res = simulate_detailed(compose(["grid=table1", *sc[sid].overrides()]))
+    df = res.record
+    assert res.status == "ok"
+    assert max(np.abs(df.phi).max(), np.abs(df.theta).max()) < 0.9
+    assert np.abs(df.Z + 5.0).max() < 2.5

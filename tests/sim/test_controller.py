@@ -148,3 +148,50 @@ def test_five_rotor_trim_exists_inside_the_limits(rotor, opposite):
     alive = np.delete(om, rotor - 1)
     assert alive.min() > 0.0 and alive.max() < 940.0
     assert np.argmin(om + 1e6 * (np.arange(6) == rotor - 1)) == opposite - 1
+
+
+def _law(x12, cmd=(6.0, 0.0, -5.0, 0.0, 0.0)):
+    arr = ctl.design_schedule(sim_params(compose([]))).at_weight(3.0)
+    z = np.zeros(8)
+    z[4:] = arr.c_trim[3]
+    c, e = np.empty(4), np.empty(4)
+    ctl.control_law(np.asarray(x12, float), z, np.asarray(cmd, float), arr.speeds, arr.x_trim,
+                    arr.c_trim, arr.K, c, e)
+    return c, e
+
+
+def _x12(u=6.0, v=0.0, psi=0.0, r=0.0):
+    x = np.zeros(12)
+    x[2], x[5], x[6], x[7], x[11] = -5.0, psi, u, v, r
+    return x
+
+
+def test_speed_and_heading_errors_are_bounded_and_shrink_while_spinning():
+    """Outside a spin the law acts on speed errors clipped to ±E_UV_MAX and a heading error
+    clipped to ±E_PSI_MAX; from |r| = R_SPIN_1 on to ±E_UV_SPIN and 0 (controller docstring,
+    "Spin regime"), so a yawing body-axis frame cannot command large tilts."""
+    # the law is scheduled in the measured u: compare errors at the same u, command moved
+    for r in (0.0, 0.5 * ctl.R_SPIN_0):
+        _, e = _law(_x12(u=6.0, v=9.0, psi=3.0, r=r), cmd=(-3.0, 0.0, -5.0, 0.0, 0.0))
+        assert e[0] == ctl.E_UV_MAX and e[1] == ctl.E_UV_MAX and e[3] == ctl.E_PSI_MAX
+    for r in (ctl.R_SPIN_1, -3.0):
+        c_big, e = _law(_x12(u=6.0, v=-9.0, psi=3.0, r=r), cmd=(-3.0, 0.0, -5.0, 0.0, 0.0))
+        assert e[0] == ctl.E_UV_SPIN and e[1] == -ctl.E_UV_SPIN and e[3] == 0.0
+        c_small, _ = _law(_x12(u=6.0, v=-ctl.E_UV_SPIN, psi=0.0, r=r),
+                          cmd=(6.0 - ctl.E_UV_SPIN, 0.0, -5.0, 0.0, 0.0))
+        np.testing.assert_allclose(c_big, c_small, rtol=0, atol=1e-9)
+    r_mid = 0.5 * (ctl.R_SPIN_0 + ctl.R_SPIN_1)  # linear blend in between
+    _, e = _law(_x12(u=6.0, v=9.0, r=r_mid), cmd=(-3.0, 0.0, -5.0, 0.0, 0.0))
+    assert e[1] == pytest.approx(0.5 * (ctl.E_UV_MAX + ctl.E_UV_SPIN))
+
+
+def test_speed_integrators_are_held_while_spinning():
+    from hexfdi.sim.airframe import mixer_matrix
+
+    sched = ctl.design_schedule(sim_params(compose([])))
+    e = np.array([0.2, -0.2, 0.5, 0.1])
+    out = np.empty(4)
+    for r, expect in ((0.9 * ctl.R_SPIN_0, e), (1.1 * ctl.R_SPIN_0, [0.0, 0.0, 0.5, 0.1])):
+        ctl.integrator_rates(e, _x12(r=r), sched.speeds, np.ascontiguousarray(sched.K[:, 1]),
+                             mixer_matrix(), np.full(6, 600.0), 0.0, 940.0, 0, out)
+        assert np.array_equal(out, expect)

@@ -127,3 +127,41 @@ def test_lost_vehicle_raises_by_default_and_truncates_on_request():
     assert len(res.record) == int(t_loss * 10) - 1  # whole 0.1 s intervals before the loss
     assert res.record["t"].iloc[-1] < t_loss
     assert np.isfinite(res.record.drop(columns="fault_active").to_numpy(float)).all()
+
+
+def test_first_lost_sample_picks_the_earliest_limit_crossing():
+    from hexfdi.sim import model
+    from hexfdi.sim.simulate import LOST_ALTITUDE, LOST_TILT, _first_lost_sample
+
+    cols = model.OUTPUT_COLUMNS
+    rec = np.zeros((50, len(cols)))
+    rec[:, cols.index("Z")] = -5.0
+    assert _first_lost_sample(rec, 5.0) == (None, None)
+    rec[30:, cols.index("theta")] = -(LOST_TILT + 0.1)
+    rec[20:, cols.index("Z")] = -5.0 + LOST_ALTITUDE + 0.5  # sinking: 0.5 m beyond the limit
+    k, (name, value, limit, unit) = _first_lost_sample(rec, 5.0)
+    assert (k, name, limit, unit) == (20, "altitude error", LOST_ALTITUDE, "m")
+    assert value == pytest.approx(LOST_ALTITUDE + 0.5)
+    rec[10, cols.index("phi")] = LOST_TILT + 0.01
+    assert _first_lost_sample(rec, 5.0)[0] == 10
+
+
+def test_loss_of_control_without_numerical_divergence_is_caught():
+    """A physical loss (4 kg with only 6 % speed margin above hover, rotor 1 lost at 2 s: the
+    five rotors cannot hold altitude) stays finite, so only the LOST_* limits catch it; it must
+    never pass as an 'ok' record."""
+    from hexfdi.config import compose
+    from hexfdi.sim.simulate import LOST_ALTITUDE, VehicleLost, simulate_detailed
+
+    base = ["sim.duration=6", "sim.flight.weight=4", "sim.flight.speed=4", "sim/fault=rotor",
+            "sim.fault.rotor=1", "sim.fault.degradation=1", "sim.rotor.omega_max=680"]
+    with pytest.raises(VehicleLost, match=r"lost control at t = \d\.\d s: altitude error"):
+        simulate_detailed(compose(base))
+    res = simulate_detailed(compose([*base, "sim.on_divergence=truncate",
+                                     "sim.sensors.full_rate=true"]))
+    assert "lost control" in res.status
+    t_loss = float(res.status.split("t = ")[1].split(" s")[0])
+    assert 2.0 < t_loss < 6.0
+    assert len(res.record) == round(t_loss * 10) - 1
+    assert (res.record["Z"] + 5.0).abs().max() <= LOST_ALTITUDE
+    assert res.full["t"].iloc[-1] == pytest.approx(res.record["t"].iloc[-1])
