@@ -72,6 +72,7 @@ except Exception:  # pragma: no cover - config module absent
 
 OMEGA_STOPPED = 1.0  # rad/s; below this the rotor is treated as stopped (failed): no loads
 N_LOADS = 8  # Fx Fy Fz Mx My Mz T Q
+JAC_CUSP = 5e-3  # |λ_c + λ_m| below which the inflow Jacobian takes the secant across the cusp
 
 # ---- packed rotor parameters rp (float64) ------------------------------------------------------
 RP_R, RP_C, RP_XC, RP_PITCH, RP_A0L, RP_CLA, RP_CD0, RP_CD2, RP_CLMAX, RP_NB, RP_RHO = range(11)
@@ -354,8 +355,16 @@ def _inflow_jacobian(omega, mu, lambda_c, lambda_m, V_T, V, X, xw, g_e, tscale, 
                 acc += tab[bp + i] * S[q * n_r + i]
             dtau[k, l] = itab[o_proj + k] * tscale * acc
             dtau[l, k] = itab[o_proj + l] * tscale * acc
-    # flow-parameter sensitivities to λ_m (central differences of the guarded closed form)
+    # flow-parameter sensitivities to λ_m (central differences of the guarded closed form).
+    # At λ = λ_c + λ_m = 0 (wake in the disk plane) X = μ/(|λ| + V_T) has a cusp (dX/dλ_m
+    # jumps from −1/μ to +1/μ). A tiny step straddling it gave a Jacobian with eigenvalues up
+    # to +800 1/s, and the Rosenbrock-W step diverged (test-fault-r2-d100-v4.5-m2.5 at 14.7 s,
+    # rotor 4 refreshed at λ = 2e-7), while the one-sided Jacobians on either side are stable
+    # (max Re λ −121 / −177 1/s there). A W-method keeps its order for any W, so within
+    # ±JAC_CUSP the secant across the cusp is used (max Re λ −146 1/s at that state).
     dl = 1e-6 * (abs(lambda_m) + abs(lambda_c) + mu + 1e-6)
+    if abs(lambda_c + lambda_m) < JAC_CUSP:
+        dl = JAC_CUSP
     VTp, Vp, Xp = flow_parameters(itab, mu, lambda_c, lambda_m + dl)
     VTm, Vm, Xm = flow_parameters(itab, mu, lambda_c, lambda_m - dl)
     inv2 = 0.5 / dl

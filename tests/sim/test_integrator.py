@@ -289,3 +289,48 @@ def test_rosw_run_is_deterministic(schedule):
     a = model.run_pack(mp)[0]
     b = model.run_pack(mp)[0]
     np.testing.assert_array_equal(a, b)
+
+
+def test_inflow_jacobian_takes_the_secant_across_the_in_plane_wake_cusp():
+    """At λ = λ_c + λ_m ≈ 0 the wake skew X = μ/(|λ| + V_T) has a cusp. A tiny central
+    difference straddling it gave a Jacobian with eigenvalues up to +800 1/s at the state below
+    (test-fault-r2-d100-v4.5-m2.5 at 14.69 s, rotor 4), and the Rosenbrock-W step diverged; the
+    secant across the cusp is stable, like the exact one-sided Jacobians either side of it."""
+    cfg = compose([])
+    rp = rotor.pack_rotor_params(rotor.RotorParams.from_config(cfg.sim.rotor,
+                                                               rho=cfg.sim.vehicle.rho))
+    tab = rotor.build_rotor_tables(rp, inflow="peters_he", n_radial=8, n_azimuth=12,
+                                   n_harmonics=3, max_power=4)
+    n_x = rotor.n_inflow_states(tab)
+    om, s = 522.1544505299647, -1.0
+    v = np.array([10.70240685, 0.90048717, 4.67383216])
+    x = np.array([2.698, -0.742, -0.637, 1.156, -1.356, -1.554, -0.556, -0.894, 2.191, 0.794,
+                  0.835, 0.147, 0.15])
+
+    def jac(x0):
+        L, dx, J = np.zeros((1, 8)), np.zeros(n_x), np.zeros((1, n_x, n_x))
+        rotor.rotors_step_jac(np.array([om]), np.array([s]), v[None].copy(), x0.copy(), rp, tab,
+                              L, dx, J)
+        return J[0]
+
+    lam = rotor.flow_state(om, s, v, x, rp, tab)
+    assert abs(lam["lambda_c"] + lam["lambda_m"]) < 0.01 * rotor.JAC_CUSP  # on the cusp
+    assert np.linalg.eigvals(jac(x)).real.max() < 0.0
+    # just outside the cusp the Jacobian is one-sided (exact) again, and stable on both sides
+    OR = om * rp[rotor.RP_R]
+    c0 = rotor._inflow.lam_m_coef_of(tab[int(tab[rotor._T_OFF_ITAB]):])  # λ_m = c0·x_0/(ΩR)
+    hi, lo = x.copy(), x.copy()
+    hi[0] += 1.5 * rotor.JAC_CUSP * OR / c0
+    lo[0] -= 1.5 * rotor.JAC_CUSP * OR / c0
+    for xs in (hi, lo):
+        assert np.linalg.eigvals(jac(xs)).real.max() < 0.0
+
+
+def test_in_plane_wake_cusp_scenario_runs_to_the_end(schedule):
+    """The Table 1 scenario that diverged with the one-sided Jacobian (above) now finishes."""
+    from hexfdi.scenarios import expand_grid
+
+    sc = {s.id: s for s in expand_grid(compose(["grid=table1"]).grid)}
+    sim = sim_params(compose(["grid=table1", *sc["test-fault-r2-d100-v4.5-m2.5"].overrides()]))
+    rec, _ = _run(sim, None)
+    assert np.isfinite(rec).all()
