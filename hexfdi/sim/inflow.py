@@ -542,16 +542,22 @@ def inflow_damping(itab, X, V_T, V, x, out, work_A, work_b):
     off_vt = int(itab[_H_OFF_VT])
     nv = n_c * n_c + n_s * n_s
     p0, p1, _, _, h00, h10, h01, h11 = _hermite_interval(itab, X, nv, int(itab[_H_NLX]))
+    # contiguous views of the interval's end-point values and slopes (non-negative indices
+    # from range() let the loops vectorise)
+    L0 = itab[p0:p0 + nv]
+    D0 = itab[p0 + nv:p0 + 2 * nv]
+    L1 = itab[p1:p1 + nv]
+    D1 = itab[p1 + nv:p1 + 2 * nv]
     for blk in range(2):
         nb = n_c if blk == 0 else n_s
         o = 0 if blk == 0 else n_c
         q0 = 0 if blk == 0 else n_c * n_c
         for i in range(nb):
             acc = 0.0
+            qi = q0 + i * nb
             for c in range(nb):
-                q = q0 + i * nb + c
-                li = (h00 * itab[p0 + q] + h10 * itab[p0 + nv + q] + h01 * itab[p1 + q]
-                      + h11 * itab[p1 + nv + q])
+                q = qi + c
+                li = h00 * L0[q] + h10 * D0[q] + h01 * L1[q] + h11 * D1[q]
                 acc += li * x[o + c]
             out[o + i] = (V_T if itab[off_vt + o + i] > 0.5 else V) * acc
 

@@ -310,6 +310,46 @@ def _alloc_jac_work(tab):
 
 
 
+
+@njit(cache=True, fastmath=True)
+def _inflow_field(tab, xw, lambda_c, lam_e):
+    """λ(e) = λ_c + Σ_k Φ_k(e) α_k at every element (wind frame, element-major e = j·n_r + i).
+
+    The element basis Φ (n_x × n_e) is read through a contiguous 2-D view: indices from range()
+    are provably non-negative, so numba drops the negative-index wrap-around and LLVM vectorises
+    the 96-long loops (measured 2.6× faster than flat ``tab[o + e]`` indexing). A separable sum
+    λ = λ_c + Σ_q T_q(ψ_j) C_q(r̄_i) (7 distinct trig functions instead of 13 states) was also
+    measured: its 8-long radial loops do not vectorise and the 6-rotor call got slower (8.7 µs
+    vs 7.4 µs), so the dense product is kept."""
+    n_x = int(tab[_T_NX])
+    n_e = int(tab[_T_NR]) * int(tab[_T_NPSI])
+    o = int(tab[_T_OFF_EPHI])
+    Phi = tab[o:o + n_x * n_e].reshape((n_x, n_e))
+    lam = lam_e[:n_e]
+    for e in range(n_e):
+        lam[e] = lambda_c
+    for k in range(n_x):
+        xk = xw[k]
+        for e in range(n_e):
+            lam[e] += Phi[k, e] * xk
+
+
+@njit(cache=True, fastmath=True)
+def _load_projection(tab, dfz_e, out):
+    """out_k = Σ_e Φ_k(e) dF_z(e) (k = 0 … n_x−1), the load projections before the p_k·tscale
+    factor (``_inflow_field`` on the layout and the vectorisation)."""
+    n_x = int(tab[_T_NX])
+    n_e = int(tab[_T_NR]) * int(tab[_T_NPSI])
+    o = int(tab[_T_OFF_EPHI])
+    Phi = tab[o:o + n_x * n_e].reshape((n_x, n_e))
+    d = dfz_e[:n_e]
+    for k in range(n_x):
+        acc = 0.0
+        for e in range(n_e):
+            acc += Phi[k, e] * d[e]
+        out[k] = acc
+
+
 @njit(cache=True, fastmath=True)
 def _inflow_jacobian(omega, mu, lambda_c, lambda_m, V_T, V, X, xw, g_e, tscale, cd_, sd_, tab,
                      itab, out_J, wJ, wB, wC):
@@ -477,14 +517,14 @@ def _rotor_core(omega6, s6, v6, x_all, rp, tab, L_all, out_all, mode, w1, wA, J_
         o_ecw = int(tab[_T_OFF_ECW])
         o_es = int(tab[_T_OFF_ES])
         o_ec = int(tab[_T_OFF_EC])
-        o_ephi = int(tab[_T_OFF_EPHI])
-        for e in range(n_e):
-            lam_e[e] = lambda_c
-        for k in range(n_x):
-            xk = xw[k]
-            base = o_ephi + k * n_e
-            for e in range(n_e):
-                lam_e[e] += tab[base + e] * xk
+        # contiguous views: indices from range() are provably non-negative, so the element loops
+        # vectorise (flat tab[o + e] indexing with a run-time offset does not)
+        e_r = tab[o_er:o_er + n_e]
+        e_th = tab[o_eth:o_eth + n_e]
+        e_cw = tab[o_ecw:o_ecw + n_e]
+        e_s = tab[o_es:o_es + n_e]
+        e_c = tab[o_ec:o_ec + n_e]
+        _inflow_field(tab, xw, lambda_c, lam_e)
 
         # §2.1 steps 4–7 at every element (one vectorisable loop): element velocities, inflow angle,
         # angle of attack, section loads, and their disk sums
@@ -496,16 +536,16 @@ def _rotor_core(omega6, s6, v6, x_all, rp, tab, L_all, out_all, mode, w1, wA, J_
         rFz_s = 0.0
         rFz_c = 0.0
         for e in range(n_e):
-            rb = tab[o_er + e]
-            spsi = tab[o_es + e]
-            cpsi = tab[o_ec + e]
+            rb = e_r[e]
+            spsi = e_s[e]
+            cpsi = e_c[e]
             U_T = rb + mu * spsi
             U_P = lam_e[e]
-            alpha = tab[o_eth + e] - fast_atan2(U_P, U_T)
+            alpha = e_th[e] - fast_atan2(U_P, U_T)
             cl = min(max(cla * alpha, -clmax), clmax)
             cdr = cd0 + cd2 * alpha * alpha
             U = math.sqrt(U_T * U_T + U_P * U_P)
-            qc = U * tab[o_ecw + e]
+            qc = U * e_cw[e]
             dfz = qc * (cl * U_T - cdr * U_P)  # dL cosφ − dD sinφ (½ρ(ΩR)²R applied below)
             dfx = qc * (cl * U_P + cdr * U_T)  # dL sinφ + dD cosφ
             dfz_e[e] = dfz
@@ -519,10 +559,10 @@ def _rotor_core(omega6, s6, v6, x_all, rp, tab, L_all, out_all, mode, w1, wA, J_
         if jac:
             for e in range(n_e):
                 # ∂dF_z/∂U_P: dα/dU_P = −U_T/U², dU/dU_P = U_P/U; the clipped c_l is flat
-                rb = tab[o_er + e]
-                U_T = rb + mu * tab[o_es + e]
+                rb = e_r[e]
+                U_T = rb + mu * e_s[e]
                 U_P = lam_e[e]
-                alpha = tab[o_eth + e] - fast_atan2(U_P, U_T)
+                alpha = e_th[e] - fast_atan2(U_P, U_T)
                 cl = cla * alpha
                 dcl = cla
                 if cl >= clmax or cl <= -clmax:
@@ -531,7 +571,7 @@ def _rotor_core(omega6, s6, v6, x_all, rp, tab, L_all, out_all, mode, w1, wA, J_
                 cdr = cd0 + cd2 * alpha * alpha
                 U = math.sqrt(U_T * U_T + U_P * U_P)
                 da = -U_T / (U * U)
-                g_e[e] = tab[o_ecw + e] * ((U_P / U) * (cl * U_T - cdr * U_P)
+                g_e[e] = e_cw[e] * ((U_P / U) * (cl * U_T - cdr * U_P)
                                            + U * (dcl * da * U_T - 2.0 * cd2 * alpha * da * U_P
                                                   - cdr))
 
@@ -557,12 +597,9 @@ def _rotor_core(omega6, s6, v6, x_all, rp, tab, L_all, out_all, mode, w1, wA, J_
         # §2.2 load projections τ_k = p_k·tscale·Σ_e Φ_k(e) dF_z(e) (azimuth average:
         # Σ_q → N_b/N_ψ Σ_ψ; L̂ = L/(ρΩ²R³); the Gauss weight is already inside dF_z)
         tscale = 0.5 * rp[RP_NB] / (n_psi * R)
+        _load_projection(tab, dfz_e, tau)
         for k in range(n_x):
-            base = o_ephi + k * n_e
-            acc = 0.0
-            for e in range(n_e):
-                acc += tab[base + e] * dfz_e[e]
-            tau[k] = itab[o_proj + k] * tscale * acc
+            tau[k] *= itab[o_proj + k] * tscale
 
         if mode == 2:  # diagnostics: τ (wind frame) and the flow parameters
             for k in range(n_x):

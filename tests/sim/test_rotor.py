@@ -279,3 +279,71 @@ def test_inflow_jacobian_of_a_stopped_rotor_is_zero(rp, tab):
     ro.rotors_step_jac(np.array([0.0]), np.array([1.0]), np.array([[5.0, 0.0, 0.0]]),
                        np.full(n_x, 0.5), rp, tab, np.zeros((1, ro.N_LOADS)), np.zeros(n_x), J)
     assert np.all(J == 0.0)
+
+
+# ---- vectorised element sums (rotor._inflow_field / _load_projection) against the previous ------
+# flat-index scalar loops of the kernel (kept here as the reference formulation)
+
+
+def _flat_field_reference(tab, xw, lambda_c):
+    n_x = int(tab[ro._T_NX])
+    n_e = int(tab[ro._T_NR]) * int(tab[ro._T_NPSI])
+    o = int(tab[ro._T_OFF_EPHI])
+    lam = np.full(n_e, lambda_c)
+    for k in range(n_x):
+        for e in range(n_e):
+            lam[e] += tab[o + k * n_e + e] * xw[k]
+    return lam
+
+
+def _flat_projection_reference(tab, dfz):
+    n_x = int(tab[ro._T_NX])
+    n_e = int(tab[ro._T_NR]) * int(tab[ro._T_NPSI])
+    o = int(tab[ro._T_OFF_EPHI])
+    out = np.zeros(n_x)
+    for k in range(n_x):
+        acc = 0.0
+        for e in range(n_e):
+            acc += tab[o + k * n_e + e] * dfz[e]
+        out[k] = acc
+    return out
+
+
+@pytest.mark.parametrize("inflow, n_r, n_psi", [("peters_he", 8, 12), ("peters_he", 10, 16),
+                                                ("pitt_peters", 8, 12)])
+def test_vectorised_element_sums_equal_the_flat_scalar_loops(rp, inflow, n_r, n_psi):
+    tab = ro.build_rotor_tables(rp, inflow=inflow, n_radial=n_r, n_azimuth=n_psi)
+    n_x = ro.n_inflow_states(tab)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        xw = rng.normal(0.0, 0.05, n_x)
+        lam_c = float(rng.normal(0.0, 0.02))
+        lam = np.zeros(n_r * n_psi)
+        ro._inflow_field(tab, xw, lam_c, lam)
+        ref = _flat_field_reference(tab, xw, lam_c)
+        assert np.max(np.abs(lam - ref)) <= 1e-12 * np.max(np.abs(ref))
+        dfz = rng.normal(0.0, 1.0, n_r * n_psi)
+        tau = np.zeros(n_x)
+        ro._load_projection(tab, dfz, tau)
+        ref = _flat_projection_reference(tab, dfz)
+        assert np.max(np.abs(tau - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def test_inflow_damping_equals_the_interpolated_inverse_gain_product():
+    from hexfdi.sim import inflow as inf
+
+    itab = inf.build_inflow_table(inf.make_inflow_model("peters_he", 3, 4))
+    n_c, n_s = int(itab[inf._H_NC]), int(itab[inf._H_NS])
+    vt = itab[int(itab[inf._H_OFF_VT]):int(itab[inf._H_OFF_VT]) + n_c + n_s] > 0.5
+    rng = np.random.default_rng(3)
+    Li, dLi = np.zeros(n_c * n_c + n_s * n_s), np.zeros(n_c * n_c + n_s * n_s)
+    out = np.zeros(n_c + n_s)
+    for X in (0.0, 0.137, 0.5, 0.93, 1.0):
+        x = rng.normal(0.0, 0.05, n_c + n_s)
+        V_T, V = 0.07, 0.09
+        inf.inflow_damping(itab, X, V_T, V, x, out, np.zeros((2 * n_c, n_c)), np.zeros(n_c))
+        inf.inverse_gain(itab, X, Li, dLi, False)
+        ref = np.concatenate([Li[:n_c * n_c].reshape(n_c, n_c) @ x[:n_c],
+                              Li[n_c * n_c:].reshape(n_s, n_s) @ x[n_c:]])
+        ref *= np.where(vt, V_T, V)
+        np.testing.assert_allclose(out, ref, rtol=1e-12, atol=1e-14 * np.max(np.abs(ref)))
