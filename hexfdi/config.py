@@ -195,12 +195,19 @@ class SensorsConfig:
     tare: bool = True
 
 
+# Rosenbrock-W tableaux of hexfdi.sim.model.ROSW_METHODS (tests/sim/test_integrator.py checks)
+ROSW_TABLEAUX = ("ros3pw", "ros34pw2", "ros2")
+
+
 @dataclass
 class IntegratorConfig:
     # rosw: Rosenbrock-W ROS34PW2, inflow states linearly implicit (L-stable), rigid body and
     # motors explicit; rk4: classical RK4 with automatic sub-steps (the reference, ~3.5x slower).
     # Booms are propagated exactly (ZOH) in both. See hexfdi/sim/model.py.
     method: str = "rosw"
+    # Rosenbrock-W tableau (hexfdi/sim/model.py ROSW_METHODS): ros3pw (3 stages), ros34pw2
+    # (4 stages, L-stable), ros2
+    rosw_tableau: str = "ros34pw2"
     dt: float = 0.002  # s
     divergence_limit: float = 1e6  # |state| above this stops the run
 
@@ -628,6 +635,7 @@ def validate_sim(sim: Any, prefix: str = "sim") -> None:
 
     i = sim.integrator
     _choice(f"{p}.integrator.method", i.method, ("rosw", "rk4"))
+    _choice(f"{p}.integrator.rosw_tableau", i.rosw_tableau, ROSW_TABLEAUX)
     _range(f"{p}.integrator.dt", i.dt, 0.0, 0.01, lo_open=True,
            unit="s (the inflow and motor lags need ≤ 10 ms)")
     _positive(f"{p}.integrator.divergence_limit", i.divergence_limit)

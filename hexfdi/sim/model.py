@@ -246,7 +246,12 @@ def _invert_stage_matrices(J6, d, inv6, work):
         invert_inplace(work, n, inv6[r])
 
 
-@njit(cache=True)
+# reassociation / contraction only (no nnan / ninf: a diverging state must stay NaN/inf so the
+# loop's divergence check sees it); lets LLVM vectorise the stage sums and (I/hγ − J)⁻¹ products
+_FAST_SAFE = {"reassoc", "contract", "nsz", "arcp"}
+
+
+@njit(cache=True, fastmath=_FAST_SAFE)
 def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, failed6,
                   turb_hub, gust_arr, ap, hubs, spin, rp, tab, n_x, tip_vel, corr_F, corr_M,
                   turb_cg, w_vhub, w_om, J6, Fw, Lw, fmw, lmean, fcg_m, omb_m, omd_m):
@@ -268,6 +273,8 @@ def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, 
     hg = h * gam
     inv_h = 1.0 / h
     inv_mass = 1.0 / ap[AP_MASS]
+    # loops run over contiguous views with range() indices (vectorisable: no negative-index
+    # wrap-around), in the order jj → k so the inner loop is the long one
     for i in range(n_st):
         if i == 0:
             F = F0
@@ -277,10 +284,12 @@ def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, 
                 omb_m[a] += wsub * rw[o_b] * y[9 + a]
         else:
             for k in range(n_rk):
-                acc = y[k]
-                for jj in range(i):
-                    acc += rw[o_a + i * n_st + jj] * U[jj, k]
-                ys[k] = acc
+                ys[k] = y[k]
+            for jj in range(i):
+                cf = rw[o_a + i * n_st + jj]
+                Uj = U[jj]
+                for k in range(n_rk):
+                    ys[k] += cf * Uj[k]
             vehicle_rhs(ts + rw[o_c + i] * h, ys, omega_cmd, failed6, turb_hub, gust_arr, ap,
                         hubs, spin, rp, tab, n_x, tip_vel, corr_F, corr_M, turb_cg, Fw, Lw, fmw,
                         w_vhub, w_om, False, J6)
@@ -290,20 +299,26 @@ def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, 
             for a in range(3):
                 omb_m[a] += wsub * rw[o_b + i] * ys[9 + a]
         for k in range(n_rk):
-            acc = F[k]
-            for jj in range(i):
-                acc += rw[o_C + i * n_st + jj] * inv_h * U[jj, k]
-            rhs[k] = acc
+            rhs[k] = F[k]
+        for jj in range(i):
+            cf = rw[o_C + i * n_st + jj] * inv_h
+            Uj = U[jj]
+            for k in range(n_rk):
+                rhs[k] += cf * Uj[k]
+        Ui = U[i]
         for k in range(I_INFLOW):
-            U[i, k] = hg * rhs[k]
+            Ui[k] = hg * rhs[k]
         for r in range(6):
             o = I_INFLOW + r * n_x
             Mi = inv6[r]
+            rr = rhs[o:o + n_x]
+            Ur = Ui[o:o + n_x]
             for k in range(n_x):
+                Mk = Mi[k]
                 acc = 0.0
                 for c in range(n_x):
-                    acc += Mi[k, c] * rhs[o + c]
-                U[i, o + k] = acc
+                    acc += Mk[c] * rr[c]
+                Ur[k] = acc
         wb = wsub * rw[o_b + i]
         for r in range(6):
             for c in range(6):
@@ -311,11 +326,11 @@ def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, 
         for a in range(3):
             fcg_m[a] += wb * fmo[a] * inv_mass
             omd_m[a] += wb * F[9 + a]
-    for k in range(n_rk):
-        acc = 0.0
-        for jj in range(n_st):
-            acc += rw[o_m + jj] * U[jj, k]
-        y[k] += acc
+    for jj in range(n_st):
+        cf = rw[o_m + jj]
+        Uj = U[jj]
+        for k in range(n_rk):
+            y[k] += cf * Uj[k]
 
 
 @njit(cache=True)
@@ -765,6 +780,17 @@ ROSW_METHODS = {
                   [0.24212380706095346, -1.2232505839045147, 0.54526025533510214, 0.0]],
                  [0.24212380706095346, -1.2232505839045147, 1.5452602553351020,
                   0.435866521508459]),
+    # ROS3Pw (Rang & Angermann, BIT 45, 2005; PETSc TSROSWRA3PW): 3 stages, γ = (3 + √3)/6,
+    # order 3 when W = J + O(h) and order 2 for an arbitrary W (α₃₂ = 0, so the explicit rows
+    # are a 2nd-order RK: R(z) = 1 + z + z²/2); A-stable, R(−∞) = 1 − √3 ≈ −0.73
+    "ros3pw": (0.78867513459481287,
+               [[0.0, 0.0, 0.0],
+                [1.5773502691896257, 0.0, 0.0],
+                [0.5, 0.0, 0.0]],
+               [[0.0, 0.0, 0.0],
+                [-1.5773502691896257, 0.0, 0.0],
+                [-0.67075317547305480, -0.17075317547305482, 0.0]],
+               [0.10566243270259355, 0.049038105676657971, 0.84529946162074843]),
 }
 ROSW_DEFAULT = "ros34pw2"
 
@@ -863,14 +889,15 @@ METHODS = ("rosw", "rk4")
 
 
 def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method=None,
-               n_sub=None, n_jac: int = N_JAC_DEFAULT, tableau: str = ROSW_DEFAULT) -> ModelPack:
+               n_sub=None, n_jac: int = N_JAC_DEFAULT, tableau=None) -> ModelPack:
     """Pack a ``SimConfig`` into arrays: initial trim state, controller schedule at the run's
     weight, turbulence noise for the whole record, gust, faults and booms.
 
     method: "rosw" (Rosenbrock-W ``tableau``, inflow linearly implicit) or "rk4" (explicit, the
     reference); None reads sim.integrator.method. n_sub: sub-steps per dt (None: the automatic
     stability bound, ``rk4_substeps`` / ``rosw_substeps``). n_jac: steps between inflow-Jacobian
-    refreshes (rosw)."""
+    refreshes (rosw). tableau: the Rosenbrock-W method (``ROSW_METHODS``); None reads
+    sim.integrator.rosw_tableau."""
     from hexfdi.sim.controller import design_schedule
     from hexfdi.sim.trim import solve_trim
 
@@ -931,6 +958,8 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
         raise ConfigError(f"sim.integrator.method = {method!r}: allowed values are {METHODS}")
     if int(n_jac) < 1:
         raise ConfigError(f"n_jac = {n_jac}: the inflow Jacobian refresh period must be ≥ 1 step")
+    if tableau is None:
+        tableau = str(getattr(sim.integrator, "rosw_tableau", ROSW_DEFAULT))
     rw = rosw_tableau(tableau)
     if method == "rk4":
         lam_max = max(inflow_stiffness(qs, trim, sim.rotor.omega_max), 1.0 / sim.rotor.tau_motor)
