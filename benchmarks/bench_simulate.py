@@ -4,12 +4,13 @@
 
 Figures: (1) cold first-call time in a fresh process with an empty numba cache (compile +
 controller design), then warm (numba cache + disk design cache); (2) a 50 s scenario (6 m/s,
-3 kg, severe turbulence, booms two-way): time loop alone for the Rosenbrock-W integrator
-(default) and for the explicit RK4 with its automatic stability sub-steps (the previous method),
+3 kg, severe turbulence, booms two-way): time loop alone for the Rosenbrock-W integrator with
+the default tableau (model.ROSW_DEFAULT) and with the other one (ros34pw2 | ros3pw), and for the
+explicit RK4 with its automatic stability sub-steps (the previous method),
 median of --runs runs, as CPU time of this process (what an idle core gives) and wall time (what
 this possibly shared machine gave); simulate() in total (packing, noise, DataFrame); peak RSS;
-(3) the cost split per 2 ms step: 6-rotor BET + Peters–He calls, inflow-Jacobian refreshes,
-booms and the rest of the loop.
+(3) the cost split per 2 ms step of each tableau: 6-rotor BET + Peters–He calls,
+inflow-Jacobian refreshes, booms and the rest of the loop.
 """
 
 from __future__ import annotations
@@ -125,20 +126,24 @@ def main() -> None:
 
     cfg = compose([f"sim.duration={DURATION:g}", "sim/turbulence=severe"])
     sim = sim_params(cfg)
-    methods = ["rosw"] + ([] if args.no_rk4 else ["rk4"])
+    # Rosenbrock-W with the default tableau first (peak RSS), then the other tableau, then RK4
+    others = [t for t in ("ros34pw2", "ros3pw") if t != model.ROSW_DEFAULT]
+    methods = [("rosw", model.ROSW_DEFAULT)] + [("rosw", t) for t in others]
+    methods += [] if args.no_rk4 else [("rk4", model.ROSW_DEFAULT)]
     loop_cpu = {}
-    for method in methods:
-        mp = model.pack_model(sim, "bench", method=method)
+    for method, tableau in methods:
+        key = tableau if method == "rosw" else "rk4"
+        mp = model.pack_model(sim, "bench", method=method, tableau=tableau)
         model.run_pack(model.pack_model(sim_params(compose(["sim.duration=0.1"])), "warm",
-                                        method=method))
+                                        method=method, tableau=tableau))
         cpu, wall, (_, _, status, n_jac) = timed(lambda mp=mp: model.run_pack_stats(mp),
                                                   args.runs)
         assert status[0] == 0, status
-        loop_cpu[method] = (cpu, mp, n_jac)
-        if method == "rosw":  # before anything else is compiled or run in this process
+        loop_cpu[key] = (cpu, mp, n_jac)
+        if key == model.ROSW_DEFAULT:  # before anything else is compiled or run in this process
             rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         n_sub = int(mp.opts[model.LO_N_SUB])
-        what = (f"Rosenbrock-W {model.ROSW_DEFAULT}, {n_sub} step(s) per dt, {n_jac} Jacobian "
+        what = (f"Rosenbrock-W {tableau}, {n_sub} step(s) per dt, {n_jac} Jacobian "
                 f"refreshes" if method == "rosw" else
                 f"explicit RK4, {n_sub} sub-steps (inflow |λ|max = {mp.lam_max:.0f} 1/s)")
         print(f"{DURATION:g} s scenario (6 m/s, 3 kg, severe turbulence, booms "
@@ -149,15 +154,14 @@ def main() -> None:
     cpu_p, _, _ = timed(lambda: model.pack_model(sim, "bench", method="rosw"), 1)
     cpu, wall, _ = timed(lambda: simulate(cfg, "bench"), 1)
     print(f"pack_model (trim, tables, noise, stiffness bound): CPU {cpu_p:5.2f} s per scenario")
-    print(f"simulate() total (integrator from the config: {sim.integrator.method}): CPU "
+    print(f"simulate() total (integrator from the config: {sim.integrator.method} "
+          f"{sim.integrator.rosw_tableau}): CPU "
           f"{cpu:6.2f} s -> RTF {DURATION / cpu:5.1f}x | wall {wall:6.2f} s")
 
-    # ---- cost split per 2 ms step (Rosenbrock-W) ------------------------------------------
-    cpu_loop, mp, n_jac = loop_cpu["rosw"]
-    n_steps = int(mp.opts[model.LO_N_STEPS])
-    n_rhs = model.rhs_evaluations(mp)
-    n_rk = model.I_INFLOW + 6 * mp.n_x
+    # ---- cost split per 2 ms step (Rosenbrock-W, each tableau) -----------------------------
+    mp = loop_cpu[model.ROSW_DEFAULT][1]
     y = mp.y0.copy()
+    n_rk = model.I_INFLOW + 6 * mp.n_x
     om = y[12:18].copy()
     vh = np.tile([6.0, 0.0, -0.2], (6, 1))
     xin = y[18:n_rk].copy()
@@ -181,20 +185,26 @@ def main() -> None:
     t_jac = per_call(rot_jac, 5000) - t_rot
     t_rhs = per_call(rhs, 20000)
     t_boom = per_call(booms, 20000)
-    per_step = cpu_loop / n_steps
-    parts = {
-        "6-rotor BET + Peters–He calls": n_rhs * t_rot / n_steps,
-        "rest of the vehicle RHS": n_rhs * (t_rhs - t_rot) / n_steps,
-        "inflow Jacobian refreshes": n_jac * t_jac / n_steps,
-        "boom kernels (two-way step, strain, tip accel.)": t_boom,
-    }
-    parts["rest (stages, (I/hγ − J)⁻¹ products, outputs, controller, Dryden)"] = per_step - sum(
-        parts.values())
-    print(f"cost per 2 ms step (CPU): {per_step * 1e6:6.1f} us = {n_rhs / n_steps:.0f} RHS "
-          f"evaluations x {t_rhs * 1e6:.1f} us (6-rotor kernel {t_rot * 1e6:.1f} us) + "
-          f"{n_jac / n_steps:.2f} Jacobian refreshes x {t_jac * 1e6:.1f} us + ...")
-    for k, v in parts.items():
-        print(f"  {k:58s} {v * 1e6:6.1f} us  ({100 * v / per_step:4.1f} %)")
+    for tableau in [model.ROSW_DEFAULT] + others:
+        cpu_loop, mp, n_jac = loop_cpu[tableau]
+        n_steps = int(mp.opts[model.LO_N_STEPS])
+        n_rhs = model.rhs_evaluations(mp)
+        per_step = cpu_loop / n_steps
+        parts = {
+            "6-rotor BET + Peters–He calls": n_rhs * t_rot / n_steps,
+            "rest of the vehicle RHS": n_rhs * (t_rhs - t_rot) / n_steps,
+            "inflow Jacobian refreshes": n_jac * t_jac / n_steps,
+            "boom kernels (two-way step, strain, tip accel.)": t_boom,
+        }
+        parts["rest (stages, (I/hγ − J)⁻¹ products, outputs, controller, Dryden)"] = (
+            per_step - sum(parts.values()))
+        print(f"cost per 2 ms step, {tableau} (CPU): {per_step * 1e6:6.1f} us = "
+              f"{n_rhs / n_steps:.0f} RHS evaluations x {t_rhs * 1e6:.1f} us (6-rotor kernel "
+              f"{t_rot * 1e6:.1f} us) + {n_jac / n_steps:.2f} Jacobian refreshes x "
+              f"{t_jac * 1e6:.1f} us + ...")
+        for k, v in parts.items():
+            print(f"  {k:58s} {v * 1e6:6.1f} us  ({100 * v / per_step:4.1f} %)")
+    cpu_loop = loop_cpu[model.ROSW_DEFAULT][0]
     if "rk4" in loop_cpu:
         print(f"speed-up of the time loop over explicit RK4: "
               f"{loop_cpu['rk4'][0] / cpu_loop:.2f}x (CPU)")

@@ -377,21 +377,27 @@ def _inflow_jacobian(omega, mu, lambda_c, lambda_m, V_T, V, X, xw, g_e, tscale, 
     S = wJ[2 * n_x * n_x:2 * n_x * n_x + n_pair * n_r]
     # ∂τ_k/∂α_l = p_k·tscale·Σ_e Φ_k(e) ∂dF_z/∂U_P(e) Φ_l(e), Φ_k(e) = φ_k(r̄_i)T_k(ψ): with
     # S_ab(i) = Σ_ψ T_a T_b ∂dF_z/∂U_P, = p_k·tscale·Σ_i φ_k φ_l S_(t_k t_l)(i)
+    # (2-D views: range() indices are non-negative, so the loops vectorise)
+    S2 = S.reshape((n_pair, n_r))
+    TT = tab[o_tt:o_tt + n_pair * n_psi].reshape((n_pair, n_psi))
+    G2 = g_e[:n_psi * n_r].reshape((n_psi, n_r))
+    PP = tab[o_pp:o_pp + n_x * n_x * n_r].reshape((n_x * n_x, n_r))
     for q in range(n_pair):
+        Sq = S2[q]
         for i in range(n_r):
-            S[q * n_r + i] = 0.0
+            Sq[i] = 0.0
         for kp in range(n_psi):
-            tt = tab[o_tt + q * n_psi + kp]
-            base = kp * n_r
+            tt = TT[q, kp]
+            Gk = G2[kp]
             for i in range(n_r):
-                S[q * n_r + i] += tt * g_e[base + i]
+                Sq[i] += tt * Gk[i]
     for k in range(n_x):
         for l in range(k, n_x):
-            q = int(tab[o_pair + k * n_x + l])
-            bp = o_pp + (k * n_x + l) * n_r
+            Sq = S2[int(tab[o_pair + k * n_x + l])]
+            Pkl = PP[k * n_x + l]
             acc = 0.0
             for i in range(n_r):
-                acc += tab[bp + i] * S[q * n_r + i]
+                acc += Pkl[i] * Sq[i]
             dtau[k, l] = itab[o_proj + k] * tscale * acc
             dtau[l, k] = itab[o_proj + l] * tscale * acc
     # flow-parameter sensitivities to λ_m (central differences of the guarded closed form)

@@ -289,3 +289,81 @@ def test_rosw_run_is_deterministic(schedule):
     a = model.run_pack(mp)[0]
     b = model.run_pack(mp)[0]
     np.testing.assert_array_equal(a, b)
+
+
+# ---- ROS3Pw (3 stages) ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("w_kind, order", [("exact", 3), ("zero", 2), ("arbitrary", 2)])
+def test_ros3pw_is_order_3_with_the_exact_jacobian_and_order_2_for_any_w(w_kind, order):
+    # α₃₂ = 0: with W ≠ J + O(h) the 3rd-order tree b·α·α·𝟙 = 1/6 is not met (order 2)
+    rw = model.rosw_tableau("ros3pw")
+    _, al, _, b = model.ROSW_METHODS["ros3pw"]
+    al, b = np.array(al), np.array(b)
+    c = al.sum(axis=1)
+    assert b.sum() == pytest.approx(1.0, abs=1e-15)
+    assert b @ c == pytest.approx(0.5, abs=1e-15)
+    assert b @ c**2 == pytest.approx(1.0 / 3.0, abs=1e-15)
+    assert b @ al @ c == 0.0
+    mu = 1.0
+
+    def f(y):
+        return np.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
+
+    def jac(y):
+        return np.array([[0.0, 1.0], [-2.0 * mu * y[0] * y[1] - 1.0, mu * (1.0 - y[0] ** 2)]])
+
+    W_arb = np.array([[-0.7, 0.3], [1.1, -2.0]])
+    jac_w = {"zero": lambda y: np.zeros((2, 2)), "exact": jac, "arbitrary": lambda y: W_arb}[w_kind]
+    ref = _rosw_solve(f, jac, [2.0, 0.0], 1.0, 4096, model.rosw_tableau("ros34pw2"))
+    errs = [np.max(np.abs(_rosw_solve(f, jac_w, [2.0, 0.0], 1.0, n, rw) - ref))
+            for n in (20, 40, 80, 160)]
+    p_obs = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(np.abs(p_obs - order) < 0.3), (errs, p_obs)
+
+
+def test_ros3pw_is_a_stable_with_a_lagged_jacobian_and_damps_the_stiff_inflow():
+    g, al, go, b = model.ROSW_METHODS["ros3pw"]
+    al, go, b = np.array(al), np.array(go), np.array(b)
+
+    def R(z, w):
+        k = np.zeros(3)
+        for i in range(3):
+            k[i] = (z * (1.0 + al[i, :i] @ k[:i]) + w * (go[i, :i] @ k[:i])) / (1.0 - g * w)
+        return 1.0 + b @ k
+
+    zs = -np.logspace(-3, 4, 700)
+    for rho in (0.7, 0.85, 1.0, 1.15, 2.0):
+        assert max(abs(R(z, rho * z)) for z in zs) <= 1.0
+    assert R(-1e9, -1e9) == pytest.approx(1.0 - math.sqrt(3.0), abs=1e-6)  # not L-stable
+    # the fastest inflow mode at dt = 2 ms (|λ|h ≈ 5.4) is damped by 1/3 per step (ROS34PW2: 0.11)
+    assert abs(R(-5.4, -5.4)) == pytest.approx(0.331, abs=1e-3)
+    assert model.explicit_stability_radius("ros3pw") == pytest.approx(2.0, abs=2e-3)
+    assert model.rosw_substeps(0.002, 25.0, "ros3pw") == 1
+
+
+def test_rosw_tableau_option_lists_the_model_methods_and_is_read_by_pack(schedule):
+    from hexfdi.config import ROSW_TABLEAUX, ConfigError
+
+    assert sorted(ROSW_TABLEAUX) == sorted(model.ROSW_METHODS)
+    with pytest.raises(ConfigError) as e:
+        compose(["sim.integrator.rosw_tableau=ros99"])
+    msg = str(e.value)
+    assert "sim.integrator.rosw_tableau" in msg and "ros99" in msg
+    assert all(name in msg for name in ROSW_TABLEAUX), msg
+    for name, n_st in (("ros3pw", 3), ("ros34pw2", 4)):
+        mp = model.pack_model(_sim(["sim.duration=0.1", f"sim.integrator.rosw_tableau={name}"]),
+                              schedule=schedule)
+        assert int(mp.rw[model.RW_S]) == n_st
+        assert model.rhs_evaluations(mp) == int(mp.opts[model.LO_N_STEPS]) * n_st + 1
+
+
+@pytest.mark.parametrize("scenario", ["severe_turbulence", "rotor1_fault_50"])
+def test_ros3pw_matches_small_step_rk4_at_the_10_hz_outputs(schedule, scenario):
+    sim = _sim(SCENARIOS[scenario])
+    ref, _ = _run(sim, schedule, method="rk4", n_sub=8)
+    rec, mp = _run(sim, schedule, method="rosw", tableau="ros3pw")
+    assert int(mp.opts[model.LO_N_SUB]) == 1  # one 3-stage step per 2 ms
+    for group, cols in GROUPS.items():
+        # measured ≤ 3.1e-3 (body rates, severe turbulence); ROS34PW2 ≤ 1.5e-3
+        assert _rel_err(rec, ref, cols) < 5e-3, group
