@@ -46,6 +46,19 @@ with Ω), beyond explicit RK4's stability limit |λ|h ≤ 2.785 at h = 2 ms.
     Sub-steps (``rosw_substeps``) only if the explicit rows' |λ| at trim (``slow_stiffness``)
     needs them: n_sub = 1 at dt = 2 ms. Accuracy against RK4 at h = 0.25 ms, stability at
     omega_max and in a 10 m/s vertical gust: tests/sim/test_integrator.py.
+    The stage sums, the (I/hγ − J_i)⁻¹ products and the BET element loops run on contiguous
+    views so LLVM vectorises them; measured on the 50 s benchmark (6 m/s, 3 kg, severe
+    turbulence, booms two-way; benchmarks/bench_simulate.py, CPU): 39.0 µs per 2 ms step =
+    4 × 6.1 µs 6-rotor kernel + 3.1 µs rest of the RHS + 2.7 µs Jacobian refreshes + 0.6 µs booms
+    + 8.3 µs stages/outputs/controller/Dryden → RTF 51× (was 57.4 µs, 35×).
+    sim.integrator.rosw_tableau selects the tableau (``ROSW_METHODS``): "ros34pw2" (default),
+    "ros3pw" (ROS3Pw, 3 stages: 31.4 µs per step, RTF 64×) or "ros2". ROS3Pw is order 3 only for
+    W = J + O(h); here W omits the inflow ↔ body coupling, so it is order 2 (its explicit rows are
+    a 2nd-order RK, stability radius 2.0, n_sub = 1), A-stable with |R| = 0.33 at the inflow's
+    |λ|h ≈ 5.4 and R(−∞) = −0.73 (not L-stable). At the 10 Hz outputs of the benchmark it differs
+    from ROS34PW2 by 0.023 % of the strain RMS (0.32 % of its fluctuation) but 0.53 % of the
+    roll/pitch-rate RMS; against a fine reference (ROS34PW2, 4 sub-steps of 0.5 ms) ROS3Pw errs
+    by 0.46 % (gyro p) and ROS34PW2 by 0.10 %, so ROS34PW2 stays the default.
   * "rk4": classical RK4 in n_sub equal sub-steps with |λ|max·h ≤ 2.5 (``inflow_stiffness`` at
     trim scaled to omega_max, ``rk4_substeps``): n_sub = 3 at dt = 2 ms (it diverged at 0.13 s
     without sub-steps). The reference for "rosw"; 3.5× slower.

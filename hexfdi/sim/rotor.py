@@ -45,13 +45,23 @@ the element loop is one vectorisable pass and τ_k ∝ Σ_e Φ_k(e) dF_z(e). Mea
 24×48 grid at 8 m/s (benchmarks/bench_rotor.py): the default 8×12 is within 0.03 % in T and Q and
 0.3 % in the hub moment.
 
+Cost (benchmarks/bench_rotor.py, CPU, one core): 6.0–6.7 µs per 6-rotor ``rotors_step`` call
+(was 9.9 µs), 26 µs with the inflow Jacobian. Every element loop reads the tables through
+contiguous views indexed by range(), which lets numba drop its negative-index wrap-around so LLVM
+vectorises the 96-long loops (``_inflow_field``, ``_load_projection``, the BET pass, the
+Jacobian's azimuth sums; results equal the flat-index loops to round-off, 2e-16 in the loads,
+tests/sim/test_rotor.py). A separable λ = λ_c + Σ_q T_q(ψ_j) C_q(r̄_i) over the 7 distinct trig
+functions (instead of 13 states per element) was measured slower (8.7 µs): its 8-long radial
+loops do not vectorise.
+
 Python-side helpers: ``steady_inflow(omega, s, v_hub_b, rp, tab)`` → equilibrium states (trim and
 initialisation), ``hover_performance(omegas, rp, tab)``, ``hover_omega_for_thrust(T, rp, tab)``,
 ``rotor_loads`` (allocating wrapper), ``flow_state`` (V_T, V, χ, τ diagnostics),
 ``induced_velocity`` and ``disk_mean_induced_velocity``.
 
-Numba caching caveat: ``cache=True`` does not notice edits in *called* modules (inflow.py); after
-changing inflow.py delete hexfdi/sim/__pycache__/*.nbi / *.nbc.
+Numba caching: ``cache=True`` does not notice edits in *called* modules (inflow.py) by itself;
+hexfdi/__init__.py keys the cache folder by the hash of all hexfdi sources, so any edit
+recompiles.
 """
 
 from __future__ import annotations

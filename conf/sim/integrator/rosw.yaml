@@ -1,5 +1,6 @@
-# Rosenbrock-W (ROS34PW2) step: inflow states linearly implicit, rigid body and motors explicit;
-# booms advanced exactly (ZOH). One step per dt, 4 rotor evaluations (hexfdi/sim/model.py).
+# Rosenbrock-W step: inflow states linearly implicit, rigid body and motors explicit; booms
+# advanced exactly (ZOH). One step per dt: ROS34PW2 4 rotor evaluations (default), ROS3Pw 3
+# (sim.integrator.rosw_tableau=ros3pw; less accurate, hexfdi/sim/model.py).
 defaults:
   - base_integrator
   - _self_
