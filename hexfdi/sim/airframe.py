@@ -189,22 +189,28 @@ def mix(c4, mixer, omega_min, omega_max, out):
     n = mixer.shape[0]
     nc = mixer.shape[1]
     flags = 0
-    omega0 = np.empty(n)
-    fixed = np.zeros(n, dtype=np.bool_)
-    big = 1.0
     for i in range(n):
         s = 0.0
         for j in range(nc):
             s += mixer[i, j] * c4[j]
-        omega0[i] = s
         out[i] = s
-        big = max(big, abs(s))
+    inside = True
+    for i in range(n):
+        if out[i] > omega_max or out[i] < omega_min:
+            inside = False
+    if inside:  # the usual case: nothing to re-allocate (and nothing allocated)
+        return flags
     D = mixer.T @ mixer
     Dinv = np.linalg.inv(D)
     w2 = np.ones(nc)
     w2[nc - 1] = MIX_YAW_WEIGHT * MIX_YAW_WEIGHT
     # channel-space weight C = D⁻¹ W² D⁻¹ (symmetric: D is diagonal for the geometric mixer)
     C = Dinv @ np.diag(w2) @ Dinv
+    omega0 = out.copy()
+    fixed = np.zeros(n, dtype=np.bool_)
+    big = 1.0
+    for i in range(n):
+        big = max(big, abs(omega0[i]))
     for _ in range(n):
         newly = False
         for i in range(n):
