@@ -65,12 +65,14 @@ heading-error limit from E_PSI_MAX to 0, and the u, v integrators are held while
 the vehicle keeps altitude and attitude ("relaxed hover") and drifts in speed until the spin
 stops. The yaw spin itself is physics of this rotor layout, not removed. Measured on the 66
 Table 1 scenarios with d ≥ 0.8, 4–5 m/s, severe turbulence: before, 4 tumbled (tilt > 1 rad,
-falls of 420–1470 m) and 26 spun (|r| > 0.5 rad/s); with the spin regime none is lost, the
-worst tilt is 0.81 rad and the worst altitude error 1.84 m. Over all 228 scenarios with
-d ≥ 0.7: 2 still leave controlled flight (test-fault-r6-d100-v8-m4, train-fault-r2-d90-v6-m4:
-heavy and fast, four rotors at omega_max while spinning; simulate.py's LOST_* limits end
-their records), 59 spin. The calm complete losses at 6 m/s, 3 kg peak at |r| = 0.33–0.40 rad/s,
-below R_SPIN_0.
+falls of 420–1470 m) and 26 spun (|r| > 0.5 rad/s); with the spin regime (final study records,
+t ≥ 2 s) none is lost, the worst tilt is 0.65 rad and the worst altitude error 1.84 m, 24 spin.
+Over all 228 scenarios with d ≥ 0.7: 2 still leave controlled flight (train-fault-r2-d90-v6-m4
+at 39 s, test-fault-r6-d100-v8-m4 at 14 s: heavy and fast, the four rotors at omega_max while
+spinning; simulate.py's LOST_* limits end their records), 57 spin (|r| up to 5.2 rad/s), the
+worst of the others tilts 0.92 rad and loses 2.5 m. The other 524 scenarios (healthy, gusts,
+d < 0.7) stay within 0.47 rad, 0.96 m and |r| ≤ 0.33 rad/s. The calm complete losses at 6 m/s,
+3 kg peak at |r| = 0.33–0.40 rad/s, below R_SPIN_0.
 
 Python side::
 

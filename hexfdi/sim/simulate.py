@@ -62,7 +62,7 @@ class VehicleLost(SimulationDiverged):
 
 # beyond these a record is no longer controlled flight and must not reach a training or test
 # window. The worst controlled excursions measured over the Table 1 grid (severe turbulence,
-# complete losses at 4–5 m/s, 2–4 kg) are 0.81 rad and 1.84 m (controller.py, "Spin regime").
+# complete and 90 % losses, 2–4 kg) are 0.92 rad and 2.5 m (controller.py, "Spin regime").
 LOST_TILT = 1.0  # rad (57°), |φ| or |θ|
 LOST_ALTITUDE = 5.0  # m, |altitude − commanded altitude|
 

@@ -111,7 +111,8 @@ def test_table1_spinning_losses_stay_in_controlled_flight(sid):
     """Four Table 1 scenarios that tumbled (tilt > 1 rad, falls of 420–1470 m) before the
     controller's spin regime; the vehicle still yaws (|r| up to ≈ 4 rad/s: four of the five
     remaining rotors cannot separate yaw from pitch or roll) but holds attitude and altitude.
-    Measured with the spin regime: tilt ≤ 0.81 rad, altitude error ≤ 1.84 m."""
+    Measured with the spin regime (study records): tilt ≤ 0.65 rad, altitude error ≤ 1.84 m,
+    |r| ≤ 3.8 rad/s."""
     from hexfdi.scenarios import expand_grid
     from hexfdi.sim.simulate import simulate_detailed
 
