@@ -82,12 +82,9 @@ def _rosw_solve(f, jac_w, y0, t_end, n, rw):
     return y
 
 
-@pytest.mark.parametrize("name, order", [("ros34pw2", 3), ("ros2", 2)])
-@pytest.mark.parametrize("w_kind", ["zero", "exact", "arbitrary"])
-def test_rosw_tableau_reaches_its_order_for_any_w(name, order, w_kind):
-    # van der Pol (mildly non-linear, non-stiff μ = 1): a W-method keeps its order for any W
-    rw = model.rosw_tableau(name)
-    mu = 1.0
+def _van_der_pol(w_kind, mu=1.0):
+    """f, its Jacobian and the W of kind "zero" | "exact" | "arbitrary" (mildly non-linear,
+    non-stiff at μ = 1)."""
 
     def f(y):
         return np.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
@@ -97,6 +94,15 @@ def test_rosw_tableau_reaches_its_order_for_any_w(name, order, w_kind):
 
     W_arb = np.array([[-0.7, 0.3], [1.1, -2.0]])
     jac_w = {"zero": lambda y: np.zeros((2, 2)), "exact": jac, "arbitrary": lambda y: W_arb}[w_kind]
+    return f, jac, jac_w
+
+
+@pytest.mark.parametrize("name, order", [("ros34pw2", 3), ("ros2", 2)])
+@pytest.mark.parametrize("w_kind", ["zero", "exact", "arbitrary"])
+def test_rosw_tableau_reaches_its_order_for_any_w(name, order, w_kind):
+    # van der Pol: a W-method keeps its order for any W
+    rw = model.rosw_tableau(name)
+    f, jac, jac_w = _van_der_pol(w_kind)
     y0 = [2.0, 0.0]
     ref = _rosw_solve(f, jac, y0, 1.0, 4096, model.rosw_tableau("ros34pw2"))
     errs = [np.max(np.abs(_rosw_solve(f, jac_w, y0, 1.0, n, rw) - ref)) for n in (20, 40, 80)]
@@ -104,17 +110,24 @@ def test_rosw_tableau_reaches_its_order_for_any_w(name, order, w_kind):
     assert np.all(p_obs > order - 0.3), (errs, p_obs)
 
 
-def test_ros34pw2_is_l_stable_and_tolerates_a_lagged_jacobian():
-    # scalar test y' = λy with W = ρλ: |R| ≤ 1 for all hλ < 0 when ρ ≥ 0.7 (the refresh triggers
-    # keep the lagged Jacobian within ±15 % of the current one), R(−∞) = 0 for ρ = 1
-    g, al, go, b = model.ROSW_METHODS["ros34pw2"]
+def _stability_function(name):
+    """R(z, w) of a Rosenbrock-W tableau on y' = λy with W = w/h (z = hλ)."""
+    g, al, go, b = model.ROSW_METHODS[name]
     al, go, b = np.array(al), np.array(go), np.array(b)
 
     def R(z, w):
-        k = np.zeros(4)
-        for i in range(4):
+        k = np.zeros(len(b))
+        for i in range(len(b)):
             k[i] = (z * (1.0 + al[i, :i] @ k[:i]) + w * (go[i, :i] @ k[:i])) / (1.0 - g * w)
         return 1.0 + b @ k
+
+    return R
+
+
+def test_ros34pw2_is_l_stable_and_tolerates_a_lagged_jacobian():
+    # scalar test y' = λy with W = ρλ: |R| ≤ 1 for all hλ < 0 when ρ ≥ 0.7 (the refresh triggers
+    # keep the lagged Jacobian within ±15 % of the current one), R(−∞) = 0 for ρ = 1
+    R = _stability_function("ros34pw2")
 
     zs = -np.logspace(-3, 4, 700)
     for rho in (0.7, 0.85, 1.0, 1.15, 2.0):
@@ -350,16 +363,7 @@ def test_ros3pw_is_order_3_with_the_exact_jacobian_and_order_2_for_any_w(w_kind,
     assert b @ c == pytest.approx(0.5, abs=1e-15)
     assert b @ c**2 == pytest.approx(1.0 / 3.0, abs=1e-15)
     assert b @ al @ c == 0.0
-    mu = 1.0
-
-    def f(y):
-        return np.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
-
-    def jac(y):
-        return np.array([[0.0, 1.0], [-2.0 * mu * y[0] * y[1] - 1.0, mu * (1.0 - y[0] ** 2)]])
-
-    W_arb = np.array([[-0.7, 0.3], [1.1, -2.0]])
-    jac_w = {"zero": lambda y: np.zeros((2, 2)), "exact": jac, "arbitrary": lambda y: W_arb}[w_kind]
+    f, jac, jac_w = _van_der_pol(w_kind)
     ref = _rosw_solve(f, jac, [2.0, 0.0], 1.0, 4096, model.rosw_tableau("ros34pw2"))
     errs = [np.max(np.abs(_rosw_solve(f, jac_w, [2.0, 0.0], 1.0, n, rw) - ref))
             for n in (20, 40, 80, 160)]
@@ -368,14 +372,7 @@ def test_ros3pw_is_order_3_with_the_exact_jacobian_and_order_2_for_any_w(w_kind,
 
 
 def test_ros3pw_is_a_stable_with_a_lagged_jacobian_and_damps_the_stiff_inflow():
-    g, al, go, b = model.ROSW_METHODS["ros3pw"]
-    al, go, b = np.array(al), np.array(go), np.array(b)
-
-    def R(z, w):
-        k = np.zeros(3)
-        for i in range(3):
-            k[i] = (z * (1.0 + al[i, :i] @ k[:i]) + w * (go[i, :i] @ k[:i])) / (1.0 - g * w)
-        return 1.0 + b @ k
+    R = _stability_function("ros3pw")
 
     zs = -np.logspace(-3, 4, 700)
     for rho in (0.7, 0.85, 1.0, 1.15, 2.0):
