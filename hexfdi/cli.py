@@ -105,6 +105,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as e:
         print(f"hexfdi {args.stage}: error: {e}", file=sys.stderr)
         return 2
+    except Exception as e:
+        # a diverged or lost simulation (SimulationDiverged, VehicleLost): its module is loaded
+        # if it raised, so the non-simulating stages do not pay for importing it
+        sim = sys.modules.get("hexfdi.sim.simulate")
+        if sim is None or not isinstance(e, sim.SimulationDiverged):
+            raise
+        print(f"hexfdi {args.stage}: error: {e}; no output written "
+              "(sim.on_divergence=truncate keeps the record up to the loss)", file=sys.stderr)
+        return 3
     return int(rc or 0)
 
 

@@ -57,3 +57,16 @@ def test_monitor_short_forms_map_to_monitor_keys():
                                        "model=default", "sim.seed=1"])
     assert out == ["monitor.input=a.parquet", "monitor.model=m.json", "monitor.output=o.parquet",
                    "model=default", "sim.seed=1"]
+
+
+def test_lost_vehicle_is_one_line_error_with_exit_code_3_and_no_file(tmp_path):
+    """Rotor 1 lost at 4 kg with 6 % speed margin: the vehicle sinks (tests/sim/test_simulate.py);
+    the default sim.on_divergence=error reports it in one line and writes nothing."""
+    out = tmp_path / "lost.parquet"
+    r = _run("simulate", "sim.duration=6", "sim.flight.weight=4", "sim.flight.speed=4",
+             "sim/fault=rotor", "sim.fault.rotor=1", "sim.fault.degradation=1",
+             "sim.rotor.omega_max=680", f"paths.output={out}")
+    assert r.returncode == 3
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "lost control at t = " in lines[0], r.stderr
+    assert not out.exists() and not list(tmp_path.iterdir())
