@@ -112,7 +112,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if sim is None or not isinstance(e, sim.SimulationDiverged):
             raise
         print(f"hexfdi {args.stage}: error: {e}; no output written "
-              "(sim.on_divergence=truncate keeps the record up to the loss)", file=sys.stderr)
+              "(sim.on_divergence=truncate keeps a record up to the loss)", file=sys.stderr)
         return 3
     return int(rc or 0)
 

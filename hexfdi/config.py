@@ -201,7 +201,8 @@ ROSW_TABLEAUX = ("ros3pw", "ros34pw2", "ros2")
 
 @dataclass
 class IntegratorConfig:
-    # rosw: Rosenbrock-W ROS34PW2, inflow states linearly implicit (L-stable), rigid body and
+    # rosw: Rosenbrock-W (rosw_tableau: ROS34PW2, L-stable, the default; ROS3Pw, 3 stages,
+    # A-stable, order 2 with our W; ROS2), inflow states linearly implicit, rigid body and
     # motors explicit; rk4: classical RK4 with automatic sub-steps (the reference, ~3.5x slower).
     # Booms are propagated exactly (ZOH) in both. See hexfdi/sim/model.py.
     method: str = "rosw"

@@ -887,7 +887,7 @@ class ModelPack:
     names: tuple
     lam_max: float  # 1/s, stiffness bound that set the sub-steps (inflow for rk4, slow for rosw)
     rw: np.ndarray  # Rosenbrock-W tableau (rosw_tableau), also passed (unused) for rk4
-    method: str  # "rosw" (Rosenbrock-W, ``ROSW_DEFAULT`` tableau) or "rk4"
+    method: str  # "rosw" (Rosenbrock-W, tableau sim.integrator.rosw_tableau) or "rk4"
 
 
 def _steps(key: str, ratio: float) -> int:

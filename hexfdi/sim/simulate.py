@@ -25,7 +25,6 @@ to the record as ``<stem>.full.parquet``.
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,15 +55,17 @@ class VehicleLost(SimulationDiverged):
     def __init__(self, t: float, state: str, value: float, limit: float, unit: str,
                  scenario_id: str):
         self.t, self.state, self.value = t, state, value
-        RuntimeError.__init__(self, f"simulation '{scenario_id}' lost control at t = {t:.1f} s: "
+        RuntimeError.__init__(self, f"simulation '{scenario_id}' lost control at t = {t:.4f} s: "
                               f"{state} = {value:.3g} {unit} (limit {limit:g} {unit})")
 
 
 # beyond these a record is no longer controlled flight and must not reach a training or test
 # window. The worst controlled excursions measured over the Table 1 grid (severe turbulence,
 # complete and 90 % losses, 2–4 kg) are 0.92 rad and 2.5 m (controller.py, "Spin regime").
+# The checks run on the fs-rate record (block means); the full-rate frame is cut at the same
+# time, so it may hold up to one interval of samples beyond a limit.
 LOST_TILT = 1.0  # rad (57°), |φ| or |θ|
-LOST_ALTITUDE = 5.0  # m, |altitude − commanded altitude|
+LOST_ALTITUDE = 5.0  # m, |altitude − commanded altitude|; and never below the ground (Z > 0)
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,7 @@ class SimResult:
     record: pd.DataFrame  # fs-rate record with sensor errors
     full: pd.DataFrame | None  # full-rate noise-free signals (sensors.full_rate), else None
     pack: model.ModelPack
-    status: str = "ok"  # or the divergence message when sim.on_divergence = truncate
+    status: str = "ok"  # or the divergence / lost-control message (sim.on_divergence=truncate)
 
 
 def _as_sim(cfg) -> tuple[SimConfig, str | None]:
@@ -123,7 +124,8 @@ def _first_lost_sample(rec: np.ndarray, altitude: float):
     cols = model.OUTPUT_COLUMNS
     checks = (("phi", np.abs(rec[:, cols.index("phi")]), LOST_TILT, "rad"),
               ("theta", np.abs(rec[:, cols.index("theta")]), LOST_TILT, "rad"),
-              ("altitude error", np.abs(-rec[:, cols.index("Z")] - altitude), LOST_ALTITUDE, "m"))
+              ("altitude error", np.abs(-rec[:, cols.index("Z")] - altitude), LOST_ALTITUDE, "m"),
+              ("depth below ground", rec[:, cols.index("Z")], 0.0, "m"))
     first, what = None, None
     for name, v, limit, unit in checks:
         over = np.flatnonzero(v > limit)
@@ -146,13 +148,13 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
     status = "ok"
     lost: SimulationDiverged | None = None
     n_keep = rec.shape[0]
-    n_full = None if full is None else full.shape[0]
+    n_block = int(round(1.0 / (fs * mp.dt)))  # integrator steps per output interval
     if code != 0:
         name = mp.names[idx] if 0 <= idx < len(mp.names) else f"state[{idx}]"
         lost = SimulationDiverged(step * mp.dt, name, float(value), sid)
-        # whole output intervals that ended before the divergence step
-        n_keep = max(0, min(mp.n_records, int(math.floor(step * mp.dt * fs + 1e-9)) - 1))
-        n_full = None if full is None else step
+        # the whole output intervals whose samples (steps k·n_block + 1 … (k+1)·n_block) all
+        # precede the diverged state y_step
+        n_keep = max(0, min(mp.n_records, (step - 1) // n_block))
     # a loss of control before (or without) a numerical divergence: the first sample beyond
     # LOST_TILT / LOST_ALTITUDE ends the controlled record
     k_lost, what = _first_lost_sample(rec[:n_keep], float(sim.flight.altitude))
@@ -160,12 +162,12 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
         name, value, limit, unit = what
         lost = VehicleLost((k_lost + 1) / fs, name, value, limit, unit, sid)
         n_keep = k_lost
-        n_full = None if full is None else min(n_full, int(round(k_lost / (fs * mp.dt))) + 1)
     if lost is not None:
         if getattr(sim, "on_divergence", "error") != "truncate" or n_keep == 0:
             raise lost
         rec = rec[:n_keep]
-        full = None if full is None else full[:n_full]
+        # the full-rate frame (rows t = 0, dt, …) ends with the record's last sample
+        full = None if full is None else full[:n_keep * n_block + 1]
         status = str(lost)
     t = np.arange(1, rec.shape[0] + 1) / fs
     truth = _frame(t, rec)

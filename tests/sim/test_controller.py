@@ -191,7 +191,9 @@ def test_speed_integrators_are_held_while_spinning():
     sched = ctl.design_schedule(sim_params(compose([])))
     e = np.array([0.2, -0.2, 0.5, 0.1])
     out = np.empty(4)
-    for r, expect in ((0.9 * ctl.R_SPIN_0, e), (1.1 * ctl.R_SPIN_0, [0.0, 0.0, 0.5, 0.1])):
+    held = [0.0, 0.0, 0.5, 0.1]
+    for r, expect in ((0.9 * ctl.R_SPIN_0, e), (-0.9 * ctl.R_SPIN_0, e),
+                      (1.1 * ctl.R_SPIN_0, held), (-1.1 * ctl.R_SPIN_0, held)):
         ctl.integrator_rates(e, _x12(r=r), sched.speeds, np.ascontiguousarray(sched.K[:, 1]),
                              mixer_matrix(), np.full(6, 600.0), 0.0, 940.0, 0, out)
         assert np.array_equal(out, expect)

@@ -326,12 +326,15 @@ def test_inflow_jacobian_takes_the_secant_across_the_in_plane_wake_cusp():
                               L, dx, J)
         return J[0]
 
-    lam = rotor.flow_state(om, s, v, x, rp, tab)
-    assert abs(lam["lambda_c"] + lam["lambda_m"]) < 0.01 * rotor.JAC_CUSP  # on the cusp
-    assert np.linalg.eigvals(jac(x)).real.max() < 0.0
-    # just outside the cusp the Jacobian is one-sided (exact) again, and stable on both sides
+    # move x_0 so that λ = 2e-7, the refresh state: a tiny central difference straddles the cusp
     OR = om * rp[rotor.RP_R]
     c0 = rotor._inflow.lam_m_coef_of(tab[int(tab[rotor._T_OFF_ITAB]):])  # λ_m = c0·x_0/(ΩR)
+    fl = rotor.flow_state(om, s, v, x, rp, tab)
+    x[0] += (2e-7 - fl["lambda_c"] - fl["lambda_m"]) * OR / c0
+    fl = rotor.flow_state(om, s, v, x, rp, tab)
+    assert abs(fl["lambda_c"] + fl["lambda_m"] - 2e-7) < 1e-9  # on the cusp
+    assert np.linalg.eigvals(jac(x)).real.max() < 0.0
+    # just outside the cusp the Jacobian is one-sided (exact) again, and stable on both sides
     hi, lo = x.copy(), x.copy()
     hi[0] += 1.5 * rotor.JAC_CUSP * OR / c0
     lo[0] -= 1.5 * rotor.JAC_CUSP * OR / c0

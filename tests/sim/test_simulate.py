@@ -121,12 +121,15 @@ def test_lost_vehicle_raises_by_default_and_truncates_on_request():
     base = ["sim.duration=62", "sim.flight.speed=10", "sim.integrator.divergence_limit=600"]
     with pytest.raises(SimulationDiverged, match=r"diverged at t = (59|60)\.\d+ s: state X"):
         simulate_detailed(compose(base))
-    res = simulate_detailed(compose([*base, "sim.on_divergence=truncate"]))
+    res = simulate_detailed(compose([*base, "sim.on_divergence=truncate",
+                                     "sim.sensors.full_rate=true"]))
     assert "state X" in res.status
     t_loss = float(res.status.split("t = ")[1].split(" s")[0])
-    assert len(res.record) == int(t_loss * 10) - 1  # whole 0.1 s intervals before the loss
+    # the whole 0.1 s intervals (50 steps of 2 ms) whose samples all precede the diverged state
+    assert len(res.record) == (round(t_loss / 0.002) - 1) // 50
     assert res.record["t"].iloc[-1] < t_loss
     assert np.isfinite(res.record.drop(columns="fault_active").to_numpy(float)).all()
+    assert res.full["t"].iloc[-1] == pytest.approx(res.record["t"].iloc[-1])
 
 
 def test_first_lost_sample_picks_the_earliest_limit_crossing():
@@ -144,6 +147,11 @@ def test_first_lost_sample_picks_the_earliest_limit_crossing():
     assert value == pytest.approx(LOST_ALTITUDE + 0.5)
     rec[10, cols.index("phi")] = LOST_TILT + 0.01
     assert _first_lost_sample(rec, 5.0)[0] == 10
+    # flying 2 m up, a 2.5 m sink is within LOST_ALTITUDE but below the ground
+    low = np.zeros((5, len(cols)))
+    low[:, cols.index("Z")] = [-2.0, -1.0, 0.0, 0.5, 0.5]
+    k, (name, value, limit, unit) = _first_lost_sample(low, 2.0)
+    assert (k, name, value, limit) == (3, "depth below ground", 0.5, 0.0)
 
 
 def test_loss_of_control_without_numerical_divergence_is_caught():
@@ -155,7 +163,7 @@ def test_loss_of_control_without_numerical_divergence_is_caught():
 
     base = ["sim.duration=6", "sim.flight.weight=4", "sim.flight.speed=4", "sim/fault=rotor",
             "sim.fault.rotor=1", "sim.fault.degradation=1", "sim.rotor.omega_max=680"]
-    with pytest.raises(VehicleLost, match=r"lost control at t = \d\.\d s: altitude error"):
+    with pytest.raises(VehicleLost, match=r"lost control at t = \d\.\d{4} s: altitude error"):
         simulate_detailed(compose(base))
     res = simulate_detailed(compose([*base, "sim.on_divergence=truncate",
                                      "sim.sensors.full_rate=true"]))
