@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from hexfdi.sim import boom, model, rotor
+from hexfdi.sim.airframe import mix
 
 SNIPPET = ("import time; t=time.perf_counter(); from hexfdi.config import compose; "
            "from hexfdi.sim.simulate import simulate; simulate(compose(['sim.duration=0.2'])); "
@@ -62,6 +63,12 @@ def per_call(f, n: int) -> float:
         f(n)
         best = min(best, (time.process_time() - c) / n)
     return best
+
+
+@njit
+def _mix_loop(n, c4, mixer, omin, omax, out):
+    for _ in range(n):
+        mix(c4, mixer, omin, omax, out)
 
 
 @njit
@@ -204,6 +211,14 @@ def main() -> None:
               f"{t_jac * 1e6:.1f} us + ...")
         for k, v in parts.items():
             print(f"  {k:58s} {v * 1e6:6.1f} us  ({100 * v / per_step:4.1f} %)")
+    # the mixer runs once per control step (500 Hz = every step); clipping is the rare case
+    c_trim = mp.mixer_pinv @ y[12:18]
+    out6 = np.empty(6)
+    t_mix = per_call(lambda n: _mix_loop(n, c_trim, mp.mixer, 0.0, 940.0, out6), 200000)
+    c_clip = c_trim + np.array([0.0, 0.0, -400.0, 0.0])  # a pitch demand that clips two rotors
+    t_clip = per_call(lambda n: _mix_loop(n, c_clip, mp.mixer, 0.0, 940.0, out6), 200000)
+    print(f"mixer per control step: {t_mix * 1e6:.2f} us (no rotor clipped), "
+          f"{t_clip * 1e6:.2f} us (re-allocation after clipping)")
     cpu_loop = loop_cpu[model.ROSW_DEFAULT][0]
     if "rk4" in loop_cpu:
         print(f"speed-up of the time loop over explicit RK4: "

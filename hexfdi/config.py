@@ -440,6 +440,12 @@ def compose(overrides: Sequence[str] = (), validate_config: bool = True) -> Dict
             cfg = hydra_compose(config_name="config", overrides=normalise_overrides(overrides))
     except (HydraException, OmegaConfBaseException) as e:
         raise ConfigError(_one_line(e)) from None
+    return finish_config(cfg, validate_config)
+
+
+def finish_config(cfg: DictConfig, validate_config: bool = True) -> DictConfig:
+    """Resolve (no interpolations left), make read-only and validate a composed tree: the last
+    step of ``compose`` and of every faster path that builds the same tree."""
     OmegaConf.resolve(cfg)
     OmegaConf.set_readonly(cfg, True)
     if validate_config:

@@ -29,7 +29,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hexfdi.config import CONF_DIR, ConfigError, compose, config_hash, normalise_overrides, validate
+from hexfdi.config import CONF_DIR, ConfigError, compose, config_hash, normalise_overrides
 
 PHASES = ("train", "test")
 BLOCK_KINDS = ("healthy", "gust", "fault")
@@ -368,7 +368,7 @@ class Composer:
         from hydra.errors import HydraException
         from omegaconf.errors import OmegaConfBaseException
 
-        from hexfdi.config import _one_line
+        from hexfdi.config import _one_line, finish_config
 
         ovs = normalise_overrides(list(overrides))
         try:
@@ -389,11 +389,7 @@ class Composer:
             ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         except (HydraException, OmegaConfBaseException) as e:
             raise ConfigError(_one_line(e)) from None
-        OmegaConf.resolve(cfg)
-        OmegaConf.set_readonly(cfg, True)
-        if validate_config:
-            validate(cfg)
-        return cfg
+        return finish_config(cfg, validate_config)
 
 
 # --------------------------------------------------------------------------------------------

@@ -362,6 +362,9 @@ def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
+_ZERO3 = np.zeros(3)
+
+
 @njit(cache=True)
 def _base_accel(r0, r1, r2, f_cg, omega, omega_dot):
     """Specific force of a body-fixed point r: f_cg + ω̇×r + ω×(ω×r) (ref §3.2)."""
@@ -385,12 +388,9 @@ def boom_generalised_forces(loads6, f_cg, omega, omega_dot, geom, modal, out_Q):
         g = geom[b]
         # A0 at the root, A1 = (ω̇×e1 + ω×(ω×e1)) L, linear in ξ along the boom
         A00, A01, A02 = _base_accel(g[0, 0], g[0, 1], g[0, 2], f_cg, omega, omega_dot)
-        p, q, r = omega[0], omega[1], omega[2]
-        e10, e11, e12 = g[1, 0] * L, g[1, 1] * L, g[1, 2] * L
-        c0, c1, c2 = _cross(p, q, r, e10, e11, e12)
-        cc0, cc1, cc2 = _cross(p, q, r, c0, c1, c2)
-        d0, d1, d2 = _cross(omega_dot[0], omega_dot[1], omega_dot[2], e10, e11, e12)
-        A10, A11, A12 = d0 + cc0, d1 + cc1, d2 + cc2
+        # (ω̇×e1 + ω×(ω×e1)) L: the body-point term of _base_accel without f_cg
+        A10, A11, A12 = _base_accel(g[1, 0] * L, g[1, 1] * L, g[1, 2] * L, _ZERO3, omega,
+                                    omega_dot)
         F0, F1, F2 = loads6[b, 0], loads6[b, 1], loads6[b, 2]
         for k in range(N_DM):
             jt = modal[k, MC_JT]
@@ -427,12 +427,17 @@ def boom_step(x_boom, Q, Phi, Gam, out_x):
 def boom_accel(x_boom, Q, modal, out_etadd):
     """η̈ = Q/m − 2ζω η̇ − ω² η per direction-mode (modal equations, diagonal M, C, K)."""
     for b in range(N_BOOMS):
-        base = N_STATES_PER_BOOM * b
         for k in range(N_DM):
-            w = modal[k, MC_OMEGA]
-            out_etadd[N_DM * b + k] = (Q[N_DM * b + k] / modal[k, MC_MASS]
-                                       - 2.0 * modal[k, MC_ZETA] * w * x_boom[base + N_DM + k]
-                                       - w * w * x_boom[base + k])
+            out_etadd[N_DM * b + k] = _modal_accel(x_boom, Q, modal, b, k)
+
+
+@njit(cache=True, inline="always")
+def _modal_accel(x_boom, Q, modal, b, k):
+    """η̈ of direction-mode k of boom b (``boom_accel``)."""
+    base = N_STATES_PER_BOOM * b
+    w = modal[k, MC_OMEGA]
+    return (Q[N_DM * b + k] / modal[k, MC_MASS]
+            - 2.0 * modal[k, MC_ZETA] * w * x_boom[base + N_DM + k] - w * w * x_boom[base + k])
 
 
 @njit(cache=True)
@@ -441,11 +446,8 @@ def boom_rhs(x_boom, Q, modal, out_dx):
     for b in range(N_BOOMS):
         base = N_STATES_PER_BOOM * b
         for k in range(N_DM):
-            w = modal[k, MC_OMEGA]
             out_dx[base + k] = x_boom[base + N_DM + k]
-            out_dx[base + N_DM + k] = (Q[N_DM * b + k] / modal[k, MC_MASS]
-                                       - 2.0 * modal[k, MC_ZETA] * w * x_boom[base + N_DM + k]
-                                       - w * w * x_boom[base + k])
+            out_dx[base + N_DM + k] = _modal_accel(x_boom, Q, modal, b, k)
 
 
 @njit(cache=True)
@@ -540,12 +542,9 @@ def hub_reaction(x_boom, etadd, loads6, f_cg, omega, omega_dot, geom, modal, out
         g = geom[b]
         base = N_STATES_PER_BOOM * b
         A00, A01, A02 = _base_accel(g[0, 0], g[0, 1], g[0, 2], f_cg, omega, omega_dot)
-        p, q, r = omega[0], omega[1], omega[2]
+        # (ω̇×e1 + ω×(ω×e1)) L: the body-point term of _base_accel without f_cg
         e10, e11, e12 = g[1, 0] * L, g[1, 1] * L, g[1, 2] * L
-        c0, c1, c2 = _cross(p, q, r, e10, e11, e12)
-        cc0, cc1, cc2 = _cross(p, q, r, c0, c1, c2)
-        d0, d1, d2 = _cross(omega_dot[0], omega_dot[1], omega_dot[2], e10, e11, e12)
-        A10, A11, A12 = d0 + cc0, d1 + cc1, d2 + cc2
+        A10, A11, A12 = _base_accel(e10, e11, e12, _ZERO3, omega, omega_dot)
         ut0 = 0.0
         ut1 = 0.0
         ut2 = 0.0

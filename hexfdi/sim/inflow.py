@@ -442,16 +442,23 @@ def flow_parameters(itab, mu, lambda_c, lambda_m):
     return V_T, V, X
 
 
+@njit(cache=True, inline="always")
+def _pivot_row(A, k, n):
+    """Row p ≥ k with the largest |A[p, k]| (the first of equals): partial pivoting."""
+    p = k
+    big = abs(A[k, k])
+    for i in range(k + 1, n):
+        if abs(A[i, k]) > big:
+            big = abs(A[i, k])
+            p = i
+    return p
+
+
 @njit(cache=True)
 def _solve_inplace(A, b, n):
     """Solve A y = b (n×n, partial pivoting); overwrites A and b, y returned in b."""
     for k in range(n):
-        p = k
-        big = abs(A[k, k])
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > big:
-                big = abs(A[i, k])
-                p = i
+        p = _pivot_row(A, k, n)
         if p != k:
             for c in range(k, n):
                 t = A[k, c]
@@ -625,12 +632,7 @@ def invert_inplace(A, n, out):
         for c in range(n):
             out[i, c] = 1.0 if i == c else 0.0
     for k in range(n):
-        p = k
-        big = abs(A[k, k])
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > big:
-                big = abs(A[i, k])
-                p = i
+        p = _pivot_row(A, k, n)
         if p != k:
             for c in range(n):
                 t = A[k, c]

@@ -730,6 +730,34 @@ def inflow_stiffness(qs: QuasiSteadyVehicle, trim, omega_max: float) -> float:
     return worst
 
 
+def vehicle_jacobian(y, om_cmd, gust, ap, hubs, spin, rp, tab, n_x, want_inflow_jac=False):
+    """Central-difference Jacobian A = ∂f/∂y of ``vehicle_rhs`` (rigid body, motors, inflow) at
+    y in still air, no boom coupling, with the rotors commanded to om_cmd; with want_inflow_jac
+    also the analytic per-rotor inflow Jacobians J6 (6, n_x, n_x) at y (else None)."""
+    n_rk = I_INFLOW + 6 * n_x
+    z3, z63 = np.zeros(3), np.zeros((6, 3))
+    J6 = np.zeros((6, n_x, n_x))
+
+    def f(yy, jac=False):
+        out = np.zeros(n_rk)
+        vehicle_rhs(0.0, yy, om_cmd, np.zeros(6, np.bool_), z63, gust, ap, hubs, spin, rp, tab,
+                    n_x, z63, z3, z3, np.zeros(6), out, np.zeros((6, rotor.N_LOADS)),
+                    np.zeros(6), np.zeros((6, 3)), np.zeros(6), jac, J6)
+        return out
+
+    A = np.empty((n_rk, n_rk))
+    for k in range(n_rk):
+        hk = 1e-6 * max(1.0, abs(y[k]))
+        yp, ym = y.copy(), y.copy()
+        yp[k] += hk
+        ym[k] -= hk
+        A[:, k] = (f(yp) - f(ym)) / (2.0 * hk)
+    if not want_inflow_jac:
+        return A, None
+    f(y, jac=True)
+    return A, J6
+
+
 def slow_stiffness(qs: QuasiSteadyVehicle, trim, tau_motor: float) -> float:
     """Largest |λ| (1/s) of the explicitly integrated rows (rigid body 12 + motor lag 6) at trim:
     of their own Jacobian block A_ss (inflow frozen) and of the quasi-steady reduction
@@ -741,26 +769,9 @@ def slow_stiffness(qs: QuasiSteadyVehicle, trim, tau_motor: float) -> float:
     y0[:N_RB] = trim.x12
     y0[I_OMEGA:I_INFLOW] = trim.omega
     y0[I_INFLOW:] = trim.loads.inflow.ravel()
-    z3, z63 = np.zeros(3), np.zeros((6, 3))
     gust = atmosphere.pack_gust(atmosphere.GustParams())
     om_cmd = np.asarray(trim.omega, float).copy()
-    J6 = np.zeros((6, n_x, n_x))
-
-    def f(yy):
-        out = np.zeros(n_rk)
-        vehicle_rhs(0.0, yy, om_cmd, np.zeros(6, np.bool_), z63, gust, af.params, af.hubs,
-                    af.spin, qs.rp, qs.tab, n_x, z63, z3, z3, np.zeros(6), out,
-                    np.zeros((6, rotor.N_LOADS)), np.zeros(6), np.zeros((6, 3)), np.zeros(6),
-                    False, J6)
-        return out
-
-    A = np.empty((n_rk, n_rk))
-    for k in range(n_rk):
-        hk = 1e-6 * max(1.0, abs(y0[k]))
-        yp, ym = y0.copy(), y0.copy()
-        yp[k] += hk
-        ym[k] -= hk
-        A[:, k] = (f(yp) - f(ym)) / (2.0 * hk)
+    A, _ = vehicle_jacobian(y0, om_cmd, gust, af.params, af.hubs, af.spin, qs.rp, qs.tab, n_x)
     s_, f_ = slice(0, I_INFLOW), slice(I_INFLOW, n_rk)
     A_ss = A[s_, s_]
     A_red = A_ss - A[s_, f_] @ np.linalg.solve(A[f_, f_], A[f_, s_])

@@ -666,7 +666,7 @@ def _rotor_core(omega6, s6, v6, x_all, rp, tab, L_all, out_all, mode, w1, wA, J_
 
 @njit(cache=True)
 def _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x, mode):
-    """``_rotor_core`` for one rotor (mode 0: derivative, 1: steady target)."""
+    """``_rotor_core`` for one rotor (mode 0: derivative, 1: steady target, 2: diagnostics)."""
     w1, wA = _alloc_work(tab)
     d3 = wA.reshape((1,) + wA.shape)  # placeholders for the Jacobian arguments
     om1 = np.empty(1)
@@ -838,25 +838,13 @@ def _newton_on_rate(omega, s, v, x, rp, tab, max_iter=60):
     return x
 
 
-@njit(cache=True)
-def _rotor_diagnostics(omega, s, v_hub_b, x_inflow, rp, tab, out6, out_tau):
-    w1, wA = _alloc_work(tab)
-    d3 = wA.reshape((1,) + wA.shape)  # placeholders for the Jacobian arguments
-    om1 = np.empty(1)
-    om1[0] = omega
-    s1 = np.empty(1)
-    s1[0] = s
-    _rotor_core(om1, s1, v_hub_b.reshape((1, 3)), x_inflow, rp, tab,
-                out6.reshape((1, out6.shape[0])), out_tau, 2, w1, wA, d3, w1, d3, wA)
-
-
 def flow_state(omega, s, v_hub_b, x_inflow, rp, tab) -> dict[str, object]:
     """Diagnostics at one operating point: V_T, V, X = tan(χ/2), μ, λ_c, λ_m and the load
     projections τ (wind frame, §2.2) that drive the inflow."""
     out = np.zeros(N_LOADS)
     tau = np.zeros(int(tab[_T_NX]))
-    _rotor_diagnostics(float(omega), float(s), np.ascontiguousarray(v_hub_b, dtype=float),
-                       np.ascontiguousarray(x_inflow, dtype=float), rp, tab, out, tau)
+    _rotor_single(float(omega), float(s), np.ascontiguousarray(v_hub_b, dtype=float),
+                  np.ascontiguousarray(x_inflow, dtype=float), rp, tab, out, tau, 2)
     keys = ("V_T", "V", "X", "mu", "lambda_c", "lambda_m")
     d: dict[str, object] = {k: float(out[i]) for i, k in enumerate(keys)}
     d["tau"] = tau

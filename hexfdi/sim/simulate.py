@@ -148,7 +148,7 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
     status = "ok"
     lost: SimulationDiverged | None = None
     n_keep = rec.shape[0]
-    n_block = int(round(1.0 / (fs * mp.dt)))  # integrator steps per output interval
+    n_block = int(mp.opts[model.LO_N_BLOCK])  # integrator steps per output interval
     if code != 0:
         name = mp.names[idx] if 0 <= idx < len(mp.names) else f"state[{idx}]"
         lost = SimulationDiverged(step * mp.dt, name, float(value), sid)

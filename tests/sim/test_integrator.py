@@ -61,14 +61,17 @@ def _rel_err(rec, ref, cols):
 # ---- the tableaux ----------------------------------------------------------------------------
 
 
+def _unpack(rw):
+    """(s, γ, a, C, m) of a packed tableau (``model.rosw_tableau``)."""
+    s = int(rw[model.RW_S])
+    o = model.RW_HEAD
+    return (s, rw[model.RW_GAMMA], rw[o:o + s * s].reshape(s, s),
+            rw[o + s * s:o + 2 * s * s].reshape(s, s), rw[o + 2 * s * s:o + 2 * s * s + s])
+
+
 def _rosw_solve(f, jac_w, y0, t_end, n, rw):
     """Python transcription of ``model._rosw_substep`` (transformed variables) on y' = f(y)."""
-    s = int(rw[model.RW_S])
-    g = rw[model.RW_GAMMA]
-    o = model.RW_HEAD
-    a = rw[o:o + s * s].reshape(s, s)
-    C = rw[o + s * s:o + 2 * s * s].reshape(s, s)
-    m = rw[o + 2 * s * s:o + 2 * s * s + s]
+    s, g, a, C, m = _unpack(rw)
     h = t_end / n
     y = np.array(y0, float)
     for _ in range(n):
@@ -169,12 +172,7 @@ def test_half_step_changes_root_strain_by_less_than_one_percent(schedule, scenar
 
 def _linear_amplification(A, W, h, rw):
     """One-step matrix of the Rosenbrock-W method on y' = A y with the stage matrix W."""
-    s = int(rw[model.RW_S])
-    g = rw[model.RW_GAMMA]
-    o = model.RW_HEAD
-    a = rw[o:o + s * s].reshape(s, s)
-    C = rw[o + s * s:o + 2 * s * s].reshape(s, s)
-    m = rw[o + 2 * s * s:o + 2 * s * s + s]
+    s, g, a, C, m = _unpack(rw)
     n = A.shape[0]
     Minv = np.linalg.inv(np.eye(n) / (h * g) - W)
     U = []
@@ -197,25 +195,8 @@ def _vehicle_linearisation(mp, omega, v_body):
         y[model.I_INFLOW + i * n_x:model.I_INFLOW + (i + 1) * n_x] = rotor.steady_inflow(
             omega, mp.spin[i], np.asarray(v_body, float), mp.rp, mp.tab)
     om_cmd = np.full(6, float(omega))
-    z3, z63 = np.zeros(3), np.zeros((6, 3))
-    J6 = np.zeros((6, n_x, n_x))
-
-    def f(yy, jac=False):
-        out = np.zeros(n_rk)
-        model.vehicle_rhs(0.0, yy, om_cmd, np.zeros(6, np.bool_), z63, mp.gust, mp.ap, mp.hubs,
-                          mp.spin, mp.rp, mp.tab, n_x, z63, z3, z3, np.zeros(6), out,
-                          np.zeros((6, rotor.N_LOADS)), np.zeros(6), np.zeros((6, 3)),
-                          np.zeros(6), jac, J6)
-        return out
-
-    A = np.empty((n_rk, n_rk))
-    for k in range(n_rk):
-        hk = 1e-6 * max(1.0, abs(y[k]))
-        yp, ym = y.copy(), y.copy()
-        yp[k] += hk
-        ym[k] -= hk
-        A[:, k] = (f(yp) - f(ym)) / (2.0 * hk)
-    f(y, jac=True)
+    A, J6 = model.vehicle_jacobian(y, om_cmd, mp.gust, mp.ap, mp.hubs, mp.spin, mp.rp, mp.tab,
+                                   n_x, want_inflow_jac=True)
     W = np.zeros((n_rk, n_rk))
     for i in range(6):
         o = model.I_INFLOW + i * n_x
