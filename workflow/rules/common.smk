@@ -196,6 +196,23 @@ def link_records(targets, links):
         tmp.replace(link)  # atomic: a reader sees the old link or the new one
 
 
+def link_command(targets, links):
+    """The shell form of :func:`link_records` (a local ``run:`` job is a whole new Snakemake
+    process that parses the workflow again, ~15 s per batch): per record the same relative
+    target, computed here, a symlink made beside the link and renamed over it (``mv -T``), so a
+    reader sees the old link or the new one."""
+    import os
+
+    cmds = []
+    for target, link in zip(targets, links, strict=True):
+        link = Path(link)
+        rel = os.path.relpath(target, link.parent)
+        tmp = link.with_name(f".{link.name}.lnk")
+        cmds.append(f"ln -sfn {shlex.quote(rel)} {shlex.quote(str(tmp))} && "
+                    f"mv -fT {shlex.quote(str(tmp))} {shlex.quote(str(link))}")
+    return " && ".join(cmds)
+
+
 def monitor_path(s):
     return f"{P.monitor_dir}/{s.id}.parquet"
 

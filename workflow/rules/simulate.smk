@@ -67,8 +67,12 @@ for _name, _group in SIM_BATCHES:
             [store_path(s) for s in _group],
         output:
             [sim_path(s) for s in _group],
-        run:
-            link_records(input, output)
+        params:
+            # evaluated here, at definition: a shell: expression is evaluated when the job runs,
+            # where _group is the loop's last batch
+            links=link_command([store_path(s) for s in _group], [sim_path(s) for s in _group]),
+        shell:
+            "{params.links}"
 
 
 rule adopt_records:
