@@ -171,7 +171,7 @@ def main() -> None:
     # ---- cost split per 2 ms step (Rosenbrock-W, each tableau) -----------------------------
     mp = loop_cpu[model.ROSW_DEFAULT][1]
     y = mp.y0.copy()
-    n_rk = model.I_INFLOW + 6 * mp.n_x
+    n_rk = model.inflow_offset(mp.n_rotors) + mp.n_rotors * mp.n_x
     om = y[12:18].copy()
     vh = np.tile([6.0, 0.0, -0.2], (6, 1))
     xin = y[18:n_rk].copy()

@@ -55,7 +55,9 @@ class VehicleConfig:
 
     name: str = "rpi_hexacopter"
     hub_to_hub: float = 0.6096  # m, rotor hub-to-hub diameter (2 ft)
-    n_rotors: int = 6
+    n_rotors: int = 6  # evenly spaced rotors, one boom each (hexfdi/sim/layout.py)
+    rotor_azimuth_offset_deg: float = 0.0  # deg, rotor 1 clockwise from the nose
+    spin: list[float] = field(default_factory=lambda: [1.0, -1.0, 1.0, -1.0, 1.0, -1.0])  # +1 CCW
     boom_plane_offset: float = 0.03  # m, rotor/boom plane above the CG (d)
     inertia_ref: list[float] = field(default_factory=lambda: [0.028, 0.028, 0.054])  # kg m²
     inertia_ref_weight: float = 2.0  # kg, gross weight at which inertia_ref holds
@@ -622,7 +624,7 @@ def validate_sim(sim: Any, prefix: str = "sim") -> None:
 
     v = sim.vehicle
     _positive(f"{p}.vehicle.hub_to_hub", v.hub_to_hub, "m")
-    _range(f"{p}.vehicle.n_rotors", v.n_rotors, 6, 6)
+    _range(f"{p}.vehicle.n_rotors", v.n_rotors, 4, 12)
     if len(v.inertia_ref) != 3:
         raise ConfigError(f"{p}.vehicle.inertia_ref must have 3 values (Ixx, Iyy, Izz), "
                           f"got {len(v.inertia_ref)}")

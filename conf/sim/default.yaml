@@ -1,7 +1,7 @@
 # The reference hexacopter of the study (mission.md §1).
 defaults:
   - base_sim
-  - vehicle: rpi_hexacopter
+  - vehicle: hexacopter
   - rotor: apc10x47
   - boom: aluminium_square
   - controller: lqr_scheduled

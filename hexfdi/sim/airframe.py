@@ -1,21 +1,22 @@
 """Airframe: geometry, mass properties, fuselage drag, mixer and the 6-DOF rigid-body RHS.
 
-Physics-reference §1.2–1.3. Body axes x forward, y right, z down; rotor i at azimuth
-β_i = (i−1)·60° clockwise from the nose seen from above;
-hub r_i = (R_arm cos β_i, R_arm sin β_i, −d);
-spin s_i = +1 (CCW seen from above) for rotors 1, 3, 5 and −1 for 2, 4, 6.
+Physics-reference §1.2–1.3. Body axes x forward, y right, z down; the n rotors' azimuths β_i,
+hubs r_i = (R_arm cos β_i, R_arm sin β_i, −d) and spins s_i come from the vehicle's
+``VehicleLayout`` (layout.py; the default hexacopter: β_i = (i−1)·60° clockwise from the nose seen
+from above, s_i = +1 (CCW seen from above) for rotors 1, 3, 5 and −1 for 2, 4, 6).
 
 Python side::
 
     af = pack_airframe(vehicle: VehicleConfig, rotor: RotorConfig, weight: float) -> Airframe
-    hub_positions(vehicle) -> (6, 3);  spin_directions() -> (6,);  mixer_matrix() -> (6, 4)
+    hub_positions(vehicle) -> (n, 3);  spin_directions(layout) -> (n,)
+    mixer_matrix(layout) -> (n, 4)
     mass_properties(vehicle, weight) -> (m, inertia (3,))
 
 njit kernels (plain float64 arrays; ``ap`` is ``Airframe.params``, layout ``AP_*`` below)::
 
     fuselage_drag(v_air_b (3,), ap) -> F_b (3,)
     rigid_body_rhs(x12 (12,), F_b (3,), M_b (3,), ap, out (12,))   # writes d(x12)/dt
-    mix(c4 (4,), mixer (6,4), omega_min, omega_max, out (6,)) -> flags (MIX_* bit mask)
+    mix(c4 (4,), mixer (n,4), omega_min, omega_max, out (n,)) -> flags (MIX_* bit mask)
 """
 
 from __future__ import annotations
@@ -28,8 +29,7 @@ from numba import njit
 
 from hexfdi.config import ConfigError
 from hexfdi.sim.frames import dcm_be, euler_rates, gravity_body
-
-N_ROTORS = 6
+from hexfdi.sim.layout import VehicleLayout, hexacopter_layout
 
 # layout of the packed airframe parameter vector ``ap``
 AP_MASS, AP_IXX, AP_IYY, AP_IZZ, AP_RHO, AP_G, AP_FX, AP_FY, AP_FZ = range(9)
@@ -44,9 +44,14 @@ class Airframe:
     """Packed vehicle at one gross weight: numbers for the njit kernels plus the geometry arrays."""
 
     params: np.ndarray  # (N_AP,) layout AP_*
-    hubs: np.ndarray  # (6, 3) hub positions r_i, body axes, m
-    spin: np.ndarray  # (6,) s_i
-    mixer: np.ndarray  # (6, 4) Ω_i = M (Ω0, ΩR, ΩP, ΩY)
+    hubs: np.ndarray  # (n, 3) hub positions r_i, body axes, m
+    spin: np.ndarray  # (n,) s_i
+    mixer: np.ndarray  # (n, 4) Ω_i = M (Ω0, ΩR, ΩP, ΩY)
+    layout: VehicleLayout  # the rotor count, azimuths and booms the arrays above come from
+
+    @property
+    def n_rotors(self) -> int:
+        return self.layout.n_rotors
 
     @property
     def mass(self) -> float:
@@ -57,28 +62,30 @@ class Airframe:
         return self.params[AP_IXX:AP_IZZ + 1].copy()
 
 
-def rotor_azimuths() -> np.ndarray:
-    """β_i = (i−1)·60°, clockwise from the nose seen from above (§1.3)."""
-    return np.deg2rad(60.0 * np.arange(N_ROTORS))
+def _layout(layout):
+    return hexacopter_layout() if layout is None else layout
+
+
+def rotor_azimuths(layout: VehicleLayout | None = None) -> np.ndarray:
+    """β_i of the layout (default: the hexacopter's (i−1)·60°), clockwise from the nose (§1.3)."""
+    return _layout(layout).azimuths
 
 
 def hub_positions(vehicle) -> np.ndarray:
-    """r_i = (R_arm cos β_i, R_arm sin β_i, −d): rotor plane d above the CG (§1.3)."""
-    beta = rotor_azimuths()
-    r_arm = 0.5 * vehicle.hub_to_hub
-    return np.column_stack([r_arm * np.cos(beta), r_arm * np.sin(beta),
-                            np.full(N_ROTORS, -vehicle.boom_plane_offset)])
+    """r_i = (R_arm cos β_i, R_arm sin β_i, −d): rotor plane d above the CG (§1.3, layout.py)."""
+    return VehicleLayout.from_config(vehicle).hubs
 
 
-def spin_directions() -> np.ndarray:
-    """s_i = +1 (CCW from above) for rotors 1, 3, 5; −1 for 2, 4, 6 (classical PNPNPN layout)."""
-    return np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+def spin_directions(layout: VehicleLayout | None = None) -> np.ndarray:
+    """s_i of the layout (default: the hexacopter's PNPNPN, +1 for rotors 1, 3, 5)."""
+    return _layout(layout).spin
 
 
-def mixer_matrix() -> np.ndarray:
-    """Ω_i = Ω0 + ΩR·(−sin β_i) + ΩP·cos β_i + ΩY·s_i (§1.3, geometric form)."""
-    beta = rotor_azimuths()
-    return np.column_stack([np.ones(N_ROTORS), -np.sin(beta), np.cos(beta), spin_directions()])
+def mixer_matrix(layout: VehicleLayout | None = None) -> np.ndarray:
+    """Ω_i = Ω0 + ΩR·(−sin β_i) + ΩP·cos β_i + ΩY·s_i (§1.3, geometric form), (n, 4)."""
+    lay = _layout(layout)
+    beta = lay.azimuths
+    return np.column_stack([np.ones(lay.n_rotors), -np.sin(beta), np.cos(beta), lay.spin])
 
 
 def mass_properties(vehicle, weight: float) -> tuple[float, np.ndarray]:
@@ -96,9 +103,7 @@ def mass_properties(vehicle, weight: float) -> tuple[float, np.ndarray]:
 
 def pack_airframe(vehicle, rotor, weight: float) -> Airframe:
     m, inertia = mass_properties(vehicle, weight)
-    if vehicle.n_rotors != N_ROTORS:
-        raise ConfigError(f"sim.vehicle.n_rotors = {vehicle.n_rotors} is outside the allowed "
-                          "range [6, 6] (the hexacopter layout)")
+    layout = VehicleLayout.from_config(vehicle)
     ap = np.zeros(N_AP)
     ap[AP_MASS] = m
     ap[AP_IXX:AP_IZZ + 1] = inertia
@@ -109,7 +114,7 @@ def pack_airframe(vehicle, rotor, weight: float) -> Airframe:
     ap[AP_OMEGA_MIN] = rotor.omega_min
     ap[AP_OMEGA_MAX] = rotor.omega_max
     ap[AP_JR] = rotor.spin_inertia
-    return Airframe(ap, hub_positions(vehicle), spin_directions(), mixer_matrix())
+    return Airframe(ap, layout.hubs, layout.spin, mixer_matrix(layout), layout)
 
 
 @njit(cache=True)

@@ -18,13 +18,14 @@ Public API (the coupled model in ``hexfdi/sim/model.py`` calls the njit kernels 
                  out_F, out_M)                                                             # @njit
 
 Arrays (all float64, C-contiguous; nothing is allocated inside the kernels):
-    x_boom     (48,) boom states, boom-major, 8 per boom (paper Eq. 5):
-               [η_w1 η_w2 η_v1 η_v2 η̇_w1 η̇_w2 η̇_v1 η̇_v2] — the simulation state slice 96:144.
+    x_boom     (8·n,) boom states of the n booms, boom-major, 8 per boom (paper Eq. 5):
+               [η_w1 η_w2 η_v1 η_v2 η̇_w1 η̇_w2 η̇_v1 η̇_v2] — the booms' slice of the
+               simulation state (96:144 for the hexacopter).
                Modes are normalised to unit tip deflection, so η is in metres and the tip
                deflection of boom b is η_w1 + η_w2 (out-of-plane, +body z = down) and η_v1 + η_v2
                (in-plane, along e_v = (−sin β, cos β, 0)).
-    Q          (24,) generalised (modal) forces, N, boom-major [Q_w1 Q_w2 Q_v1 Q_v2].
-    loads6     (6, ≥6) rotor loads on the boom tips, body axes, per rotor: Fx Fy Fz Mx My Mz
+    Q          (4·n,) generalised (modal) forces, N, boom-major [Q_w1 Q_w2 Q_v1 Q_v2].
+    loads6     (n, ≥6) rotor loads on the boom tips, body axes, per rotor: Fx Fy Fz Mx My Mz
                (N, N m, moment about the hub, Mz including the reaction torque s_i·Q_i); exactly
                the first six columns of ``rotor.rotors_step``'s ``out_loads6``.
     f_cg       (3,) specific force at the CG, body axes: a_CG − g_b (a_CG = u̇v̇ẇ + ω×V), m/s².
@@ -32,7 +33,7 @@ Arrays (all float64, C-contiguous; nothing is allocated inside the kernels):
     omega      (3,) body rates p q r, rad/s;  omega_dot (3,) ṗ q̇ ṙ, rad/s².
     Phi        (4, 2, 2) per direction-mode k = (w1, w2, v1, v2): exp(A_k dt) on (η_k, η̇_k).
     Gam        (4, 2) per k: ZOH input vector ∫_0^dt exp(A_k s) ds · (0, 1/m_k).
-    etadd      (24,) modal accelerations η̈ (from ``boom_accel``).
+    etadd      (4·n,) modal accelerations η̈ (from ``boom_accel``).
 
 ``boom_step`` advances all 6 booms × 2 directions × 2 modes by one step dt *exactly* for loads Q
 held constant over the step (zero-order hold): x_{k+1} = Φ x_k + Γ Q_k. ``out_x`` may be
@@ -88,12 +89,16 @@ import scipy.linalg as sla
 from numba import njit
 
 from hexfdi.config import ConfigError
+from hexfdi.sim.layout import VehicleLayout, hexacopter_layout
 
-N_BOOMS = 6
 N_MODES = 2  # Ritz modes per direction (paper Eq. 3)
 N_DM = 2 * N_MODES  # direction-modes per boom: w1, w2, v1, v2
 N_STATES_PER_BOOM = 2 * N_DM  # paper Eq. 5
-N_BOOM_STATES = N_BOOMS * N_STATES_PER_BOOM
+
+
+def n_boom_states(n_booms: int) -> int:
+    """Length of the boom state vector of ``n_booms`` booms (8 per boom)."""
+    return n_booms * N_STATES_PER_BOOM
 
 # Columns of pack.modal (one row per direction-mode k = w1, w2, v1, v2).
 MC_MASS = 0  # modal mass m_k, kg
@@ -261,11 +266,13 @@ def ddphi(coeffs: np.ndarray, xi: np.ndarray | float) -> np.ndarray:
                                                                                   coeffs[1])
 
 
-def boom_geometry(p: BoomParams, n_booms: int = N_BOOMS) -> np.ndarray:
-    """(n, 4, 3): root position, e1, e2, e3 per boom in body axes (docs/architecture.md)."""
-    geom = np.zeros((n_booms, 4, 3))
-    for b in range(n_booms):
-        beta = b * 2.0 * np.pi / n_booms  # β_i = (i−1)·60°
+def boom_geometry(p: BoomParams, layout: VehicleLayout | None = None) -> np.ndarray:
+    """(n, 4, 3): root position, e1, e2, e3 per boom in body axes (docs/architecture.md), boom b
+    along the layout's β_b (default: the hexacopter's b·60°)."""
+    layout = hexacopter_layout() if layout is None else layout
+    geom = np.zeros((layout.n_booms, 4, 3))
+    for b in range(layout.n_booms):
+        beta = layout.boom_azimuths[b]
         c, s = np.cos(beta), np.sin(beta)
         geom[b, G_ROOT] = (p.r_root * c, p.r_root * s, -p.plane_offset)
         geom[b, G_E1] = (c, s, 0.0)
@@ -325,30 +332,34 @@ def discretise(modal: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
 class BoomPack(NamedTuple):
     """Everything the njit kernels need, as plain float64 arrays."""
 
-    geom: np.ndarray  # (6, 4, 3)
+    geom: np.ndarray  # (n_booms, 4, 3)
     modal: np.ndarray  # (4, N_MC)
     Phi: np.ndarray  # (4, 2, 2)
     Gam: np.ndarray  # (4, 2)
     dt: float
 
 
-def pack_boom(p: BoomParams, dt: float) -> BoomPack:
-    """Python-side packing of the boom model for a global step dt (s)."""
+def pack_boom(p: BoomParams, dt: float, layout: VehicleLayout | None = None) -> BoomPack:
+    """Python-side packing of the boom model for a global step dt (s), one boom per entry of
+    the layout's ``boom_azimuths`` (default: the hexacopter)."""
     modal = modal_table(p)
     Phi, Gam = discretise(modal, dt)
-    return BoomPack(np.ascontiguousarray(boom_geometry(p)), modal, Phi, Gam, float(dt))
+    return BoomPack(np.ascontiguousarray(boom_geometry(p, layout)), modal, Phi, Gam, float(dt))
 
 
 def static_modal_response(Q: np.ndarray, modal: np.ndarray) -> np.ndarray:
-    """Static deflection η = Q/(m ω²) for a (24,) force vector (tests, initialisation)."""
+    """Static deflection η = Q/(m ω²) (n_booms, 4) for a (4·n_booms,) force vector (tests,
+    initialisation)."""
     k = modal[:, MC_MASS] * modal[:, MC_OMEGA] ** 2
-    return np.asarray(Q).reshape(N_BOOMS, N_DM) / k
+    return np.asarray(Q).reshape(-1, N_DM) / k
 
 
 def initial_state(Q: np.ndarray, modal: np.ndarray) -> np.ndarray:
-    """(48,) boom state at static equilibrium under loads Q (trim initialisation, no transient)."""
-    x = np.zeros(N_BOOM_STATES)
-    x.reshape(N_BOOMS, N_STATES_PER_BOOM)[:, :N_DM] = static_modal_response(Q, modal)
+    """(8·n_booms,) boom state at static equilibrium under loads Q (trim initialisation, no
+    transient)."""
+    n_booms = np.asarray(Q).size // N_DM
+    x = np.zeros(n_boom_states(n_booms))
+    x.reshape(n_booms, N_STATES_PER_BOOM)[:, :N_DM] = static_modal_response(Q, modal)
     return x
 
 
@@ -377,14 +388,14 @@ def _base_accel(r0, r1, r2, f_cg, omega, omega_dot):
 
 @njit(cache=True)
 def boom_generalised_forces(loads6, f_cg, omega, omega_dot, geom, modal, out_Q):
-    """Modal forces (24,) from rotor tip loads and base excitation (ref §3.2; virtual work).
+    """Modal forces (4·n_booms,) from rotor tip loads and base excitation (ref §3.2; virtual work).
 
     Q_k = φ_k(1) F·n_d + (φ_k′(1)/L)(M − J_t ω̇)·m_d − (I0_k A0 + I1_k A1)·n_d, with n_w = e3,
     n_v = e2, m_w = −e2 (a moment about +e2 rotates the section by −w′), m_v = +e3, and
     A(ξ) = A0 + ξ A1 the specific force of the undeformed boom point r_root + ξ L e1.
     """
     L = modal[0, MC_LENGTH]
-    for b in range(N_BOOMS):
+    for b in range(geom.shape[0]):
         g = geom[b]
         # A0 at the root, A1 = (ω̇×e1 + ω×(ω×e1)) L, linear in ξ along the boom
         A00, A01, A02 = _base_accel(g[0, 0], g[0, 1], g[0, 2], f_cg, omega, omega_dot)
@@ -412,8 +423,8 @@ def boom_generalised_forces(loads6, f_cg, omega, omega_dot, geom, modal, out_Q):
 
 @njit(cache=True)
 def boom_step(x_boom, Q, Phi, Gam, out_x):
-    """x_{k+1} = Φ x_k + Γ Q_k for 6 booms × 4 direction-modes (exact for Q held over dt)."""
-    for b in range(N_BOOMS):
+    """x_{k+1} = Φ x_k + Γ Q_k for every boom × 4 direction-modes (exact for Q held over dt)."""
+    for b in range(Q.shape[0] // N_DM):
         base = N_STATES_PER_BOOM * b
         for k in range(N_DM):
             eta = x_boom[base + k]
@@ -426,7 +437,7 @@ def boom_step(x_boom, Q, Phi, Gam, out_x):
 @njit(cache=True)
 def boom_accel(x_boom, Q, modal, out_etadd):
     """η̈ = Q/m − 2ζω η̇ − ω² η per direction-mode (modal equations, diagonal M, C, K)."""
-    for b in range(N_BOOMS):
+    for b in range(Q.shape[0] // N_DM):
         for k in range(N_DM):
             out_etadd[N_DM * b + k] = _modal_accel(x_boom, Q, modal, b, k)
 
@@ -442,8 +453,8 @@ def _modal_accel(x_boom, Q, modal, b, k):
 
 @njit(cache=True)
 def boom_rhs(x_boom, Q, modal, out_dx):
-    """Continuous-time derivative of the (48,) boom state (for explicit integrators and tests)."""
-    for b in range(N_BOOMS):
+    """Continuous-time derivative of the (8·n_booms,) boom state (explicit integrators, tests)."""
+    for b in range(Q.shape[0] // N_DM):
         base = N_STATES_PER_BOOM * b
         for k in range(N_DM):
             out_dx[base + k] = x_boom[base + N_DM + k]
@@ -453,7 +464,7 @@ def boom_rhs(x_boom, Q, modal, out_dx):
 @njit(cache=True)
 def root_strain(x_boom, modal, out_eps_out, out_eps_in):
     """Root strains ε = Σ φ_i″(0) η_i (a/2)/L² (out-of-plane) and (b/2)/L² (in-plane), Eq. 10."""
-    for b in range(N_BOOMS):
+    for b in range(out_eps_out.shape[0]):
         base = N_STATES_PER_BOOM * b
         eo = 0.0
         ei = 0.0
@@ -466,12 +477,13 @@ def root_strain(x_boom, modal, out_eps_out, out_eps_in):
 
 @njit(cache=True)
 def tip_kinematics(x_boom, geom, modal, out_disp, out_vel):
-    """Elastic tip displacement and velocity (6, 3) relative to the undeformed tip, body axes.
+    """Elastic tip displacement and velocity (n_booms, 3) relative to the undeformed tip, body
+    axes.
 
     The rotor sits on the deflected tip: add out_disp to the hub position and out_vel to the hub
     velocity relative to the air before calling the rotor routines.
     """
-    for b in range(N_BOOMS):
+    for b in range(geom.shape[0]):
         base = N_STATES_PER_BOOM * b
         w = 0.0
         wd = 0.0
@@ -489,14 +501,14 @@ def tip_kinematics(x_boom, geom, modal, out_disp, out_vel):
 
 @njit(cache=True)
 def tip_specific_force(x_boom, etadd, f_cg, omega, omega_dot, geom, modal, out):
-    """Boom-tip accelerometer (6, 3), body axes: paper Eq. 11 completed with the CG term.
+    """Boom-tip accelerometer (n_booms, 3), body axes: paper Eq. 11 completed with the CG term.
 
     f_tip = f_cg + ω̇×r + ω×(ω×r) + 2 ω×ṙ_el + r̈_el, r = r_root + L e1 + u_el (deflected tip),
     ṙ_el, r̈_el the elastic tip velocity and acceleration (Σ φ_i(1) η̇_i, Σ φ_i(1) η̈_i).
     """
     L = modal[0, MC_LENGTH]
     p, q, r = omega[0], omega[1], omega[2]
-    for b in range(N_BOOMS):
+    for b in range(geom.shape[0]):
         base = N_STATES_PER_BOOM * b
         w = 0.0
         wd = 0.0
@@ -538,7 +550,7 @@ def hub_reaction(x_boom, etadd, loads6, f_cg, omega, omega_dot, geom, modal, out
     for j in range(3):
         out_F[j] = 0.0
         out_M[j] = 0.0
-    for b in range(N_BOOMS):
+    for b in range(geom.shape[0]):
         g = geom[b]
         base = N_STATES_PER_BOOM * b
         A00, A01, A02 = _base_accel(g[0, 0], g[0, 1], g[0, 2], f_cg, omega, omega_dot)

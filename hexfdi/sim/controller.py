@@ -10,7 +10,7 @@ after saturation (an open-loop actuator observer).
 
 Design state (10 + 4 + 4)
     x = [u v w p q r φ θ ψ Z | ∫e_u ∫e_v ∫e_Z ∫e_ψ | ĉ − c*],  e = measured − command;
-inputs c = [Ω0 ΩR ΩP ΩY] (rad/s, mixed to six rotor speeds by ``airframe.mixer_matrix``).
+inputs c = [Ω0 ΩR ΩP ΩY] (rad/s, mixed to the n rotor speeds by ``airframe.mixer_matrix``).
 A, B by central differences of the quasi-steady model about each trim (X, Y do not feed back).
 
 Weights by Bryson's rule, Q_ii = 1/x_max,i², R_jj = 1/c_max,j², with the maxima of
@@ -337,7 +337,7 @@ class Schedule:
     weights: np.ndarray  # (nw,)
     x_trim: np.ndarray  # (ns, nw, 10)
     c_trim: np.ndarray  # (ns, nw, 4)
-    omega_trim: np.ndarray  # (ns, nw, 6)
+    omega_trim: np.ndarray  # (ns, nw, n_rotors)
     K: np.ndarray  # (ns, nw, 4, 18)
     A: np.ndarray  # (ns, nw, 10, 10)
     B: np.ndarray  # (ns, nw, 10, 4)
@@ -369,7 +369,7 @@ def design_schedule_for(model_factory, speeds, weights_kg, Q=None, R=None,
     ns, nw = len(speeds), len(weights_kg)
     xt = np.zeros((ns, nw, N_X))
     ct = np.zeros((ns, nw, N_C))
-    ot = np.zeros((ns, nw, 6))
+    ot = None  # (ns, nw, n_rotors), sized by the first trim (the vehicle layout)
     Ks = np.zeros((ns, nw, N_C, N_K))
     As = np.zeros((ns, nw, N_X, N_X))
     Bs = np.zeros((ns, nw, N_X, N_C))
@@ -383,6 +383,8 @@ def design_schedule_for(model_factory, speeds, weights_kg, Q=None, R=None,
             guess = np.concatenate([tp.controls, [tp.phi, tp.theta]])
             xt[a, b] = tp.x12[X12_INDEX]
             ct[a, b] = tp.controls
+            if ot is None:
+                ot = np.zeros((ns, nw, len(tp.omega)))
             ot[a, b] = tp.omega
             Ks[a, b], As[a, b], Bs[a, b] = dp.K, dp.A, dp.B
             ev[a, b] = dp.eig_cl

@@ -8,13 +8,13 @@ Public API (the coupled step in ``hexfdi/sim/model.py`` calls the njit kernels d
     failed(t, sched, out6_bool)                # @njit: True where d_i(t) = 1 (rotor stopped)
     fault_active(t, sched) -> bool             # @njit: any rotor with d_i(t) > 0
 
-njit signatures (float64 C-contiguous arrays; out6 float64[6], out6_bool bool[6]):
-    speed_scale(t, sched_arr[n, 4], out6[6]) -> None
-    failed(t, sched_arr[n, 4], out6_bool[6]) -> None
+njit signatures (float64 C-contiguous arrays; one entry per rotor of the vehicle, n_r):
+    speed_scale(t, sched_arr[n, 4], out6[n_r]) -> None
+    failed(t, sched_arr[n, 4], out6_bool[n_r]) -> None
     fault_active(t, sched_arr[n, 4]) -> bool
     degradation_at(t, sched_arr[n, 4], k) -> float          d of one schedule row k at time t
 
-Rows of ``sched_arr``: [rotor (1..6, stored as float), degradation d, onset (s), ramp (s)].
+Rows of ``sched_arr``: [rotor (1..n_r, stored as float), degradation d, onset (s), ramp (s)].
 An empty schedule is a (0, 4) array (healthy vehicle).
 
 Decisions:
@@ -44,7 +44,6 @@ except ImportError:  # pragma: no cover - only when hexfdi.config is absent or m
         """A configuration value outside its allowed range."""
 
 
-N_ROTORS = 6
 N_FAULT_FIELDS = 4
 F_ROTOR, F_DEG, F_ONSET, F_RAMP = 0, 1, 2, 3
 
@@ -66,7 +65,8 @@ def _number(name: str, value, lo: float, hi: float | None, integer: bool = False
 
 @dataclass(frozen=True)
 class RotorFault:
-    """Degradation d of rotor ``rotor`` (1..6) from ``onset`` s, reached over ``ramp`` s."""
+    """Degradation d of rotor ``rotor`` (1..n; n is checked by the schedule against the
+    vehicle) from ``onset`` s, reached over ``ramp`` s."""
 
     rotor: int
     degradation: float
@@ -74,7 +74,7 @@ class RotorFault:
     ramp: float = 0.0  # s, 0 = abrupt
 
     def __post_init__(self) -> None:
-        _number("fault.rotor", self.rotor, 1, N_ROTORS, integer=True)
+        _number("fault.rotor", self.rotor, 1, None, integer=True)
         _number("fault.degradation", self.degradation, 0.0, 1.0)
         _number("fault.onset", self.onset, 0.0, None)
         _number("fault.ramp", self.ramp, 0.0, None)
@@ -93,37 +93,43 @@ class FaultSchedule:
                 raise ConfigError(f"fault = {f!r} is not a RotorFault")
             if int(f.rotor) in seen:
                 raise ConfigError(f"fault.rotor = {f.rotor} appears twice; each rotor may carry "
-                                  f"one fault (rotors 1..{N_ROTORS})")
+                                  "one fault")
             seen.add(int(f.rotor))
 
     @classmethod
-    def from_config(cls, cfg) -> FaultSchedule:
+    def from_config(cls, cfg, n_rotors: int | None = None) -> FaultSchedule:
         """From ``sim.fault`` (hexfdi.config.FaultConfig: kind none|rotor, rotor, degradation,
-        onset, ramp, additional=[RotorFaultConfig...]) or any object/mapping with those keys."""
+        onset, ramp, additional=[RotorFaultConfig...]) or any object/mapping with those keys;
+        every rotor must be one of the vehicle's 1..``n_rotors`` (None: any rotor ≥ 1)."""
         get = cfg.get if hasattr(cfg, "get") else lambda k, d=None: getattr(cfg, k, d)
         kind = str(get("kind", "none"))
         if kind not in ("none", "rotor"):
             raise ConfigError(f"fault.kind = {kind!r} is not one of none|rotor")
         faults: list[RotorFault] = []
         if kind == "rotor":
-            faults.append(_fault_from(cfg))
+            faults.append(_fault_from(cfg, n_rotors))
         for extra in get("additional", None) or ():
-            faults.append(_fault_from(extra))
+            faults.append(_fault_from(extra, n_rotors))
         return cls(tuple(faults))
 
 
-def _fault_from(cfg) -> RotorFault:
+def _fault_from(cfg, n_rotors: int | None) -> RotorFault:
     get = cfg.get if hasattr(cfg, "get") else lambda k, d=None: getattr(cfg, k, d)
     rotor = get("rotor", None)
-    return RotorFault(rotor=int(_number("fault.rotor", rotor, 1, N_ROTORS, integer=True)),
+    return RotorFault(rotor=int(_number("fault.rotor", rotor, 1, n_rotors, integer=True)),
                       degradation=float(get("degradation", 0.0)),
                       onset=float(get("onset", 2.0)), ramp=float(get("ramp", 0.0)))
 
 
-def pack_fault_schedule(schedule: FaultSchedule | Iterable[RotorFault]) -> np.ndarray:
-    """float64[n, 4] rows [rotor, d, onset, ramp] for the njit kernels."""
+def pack_fault_schedule(schedule: FaultSchedule | Iterable[RotorFault],
+                        n_rotors: int | None = None) -> np.ndarray:
+    """float64[n, 4] rows [rotor, d, onset, ramp] for the njit kernels; each rotor must be one
+    of the vehicle's 1..``n_rotors`` (the kernels index per-rotor arrays with it; None: the
+    caller sized them, as tests with hand-built arrays do)."""
     if not isinstance(schedule, FaultSchedule):
         schedule = FaultSchedule(tuple(schedule))
+    for f in schedule.faults:
+        _number("fault.rotor", f.rotor, 1, n_rotors, integer=True)
     arr = np.zeros((len(schedule.faults), N_FAULT_FIELDS))
     for k, f in enumerate(schedule.faults):
         arr[k] = (float(f.rotor), float(f.degradation), float(f.onset), float(f.ramp))
@@ -148,7 +154,7 @@ def degradation_at(t, sched_arr, k):
 @njit(cache=True)
 def speed_scale(t, sched_arr, out6):
     """Multiplier (1 − d_i(t)) on each rotor's commanded speed (paper §II: Ω ← (1 − d)Ω_cmd)."""
-    for i in range(N_ROTORS):
+    for i in range(out6.shape[0]):
         out6[i] = 1.0
     for k in range(sched_arr.shape[0]):
         i = int(sched_arr[k, F_ROTOR]) - 1
@@ -158,7 +164,7 @@ def speed_scale(t, sched_arr, out6):
 @njit(cache=True)
 def failed(t, sched_arr, out6_bool):
     """True for a completely failed rotor (d = 1 reached): loads zeroed, inflow frozen."""
-    for i in range(N_ROTORS):
+    for i in range(out6_bool.shape[0]):
         out6_bool[i] = False
     for k in range(sched_arr.shape[0]):
         # same test as speed_scale's multiplier reaching 0, so the two never disagree at a knot

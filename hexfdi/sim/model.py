@@ -1,7 +1,8 @@
 """The coupled hexacopter model: packing into flat arrays and the njit time loop.
 
-State (architecture.md "Simulation state"): y = [x12 | Ω_1..6 | inflow 6·n_x | booms 48] with
-x12 = X Y Z φ θ ψ u v w p q r; for the 3×4 Peters–He wake n_x = 13, so inflow 18:96, booms 96:144.
+State (architecture.md "Simulation state"), n_r rotors of the vehicle layout (layout.py):
+y = [x12 | Ω_1..n_r | inflow n_r·n_x | booms 8·n_r] with x12 = X Y Z φ θ ψ u v w p q r; for the
+hexacopter and the 3×4 Peters–He wake (n_x = 13) inflow 18:96, booms 96:144.
 The controller integrators (4) and the Dryden filter states (8) are carried beside the state.
 
 One step of ``run_loop`` (dt = sim.integrator.dt):
@@ -12,7 +13,7 @@ One step of ``run_loop`` (dt = sim.integrator.dt):
      loads and frozen inflow from the onset on (the rotor speed state still spins down);
   2. stage-1 evaluation at t_k, from which the outputs at t_k are sampled (strain, IMU, truth ...)
      and accumulated into the block means of the fs-rate record;
-  3. rigid body (12) + motor lag (6) + inflow (6·n_x) advanced over dt (see "Integrator"), rotor
+  3. rigid body (12) + motor lag (n_r) + inflow (n_r·n_x) advanced over dt (see "Integrator"), rotor
      loads at every stage, the Dryden turbulence held over the step (ZOH, atmosphere.py) and the
      gust evaluated at the stage times;
   4. booms advanced exactly (boom.py, ZOH) with the b-weighted mean of the stage tip loads (all
@@ -106,22 +107,51 @@ from hexfdi.sim.inflow import invert_inplace
 from hexfdi.sim.trim import QuasiSteadyLoads
 
 N_RB = 12
-I_OMEGA = 12
-I_INFLOW = 18
-N_BOOM = boom.N_BOOM_STATES
+I_OMEGA = 12  # rotor speeds follow the rigid body; the inflow follows the n_r rotor speeds
+N_HUB_LOADS = 6  # Fx Fy Fz Mx My Mz: the columns of a rotor's loads that act on its hub/boom
 
-# ---- output channels (one row per sample) -------------------------------------------------------
-OUT_STRAIN_OUT, OUT_STRAIN_IN, OUT_ACC, OUT_GYRO, OUT_TIP = 0, 6, 12, 15, 18
-OUT_TRUTH, OUT_OMEGA, OUT_THRUST, OUT_WIND, OUT_FAULT = 36, 48, 54, 60, 63
-N_OUT = 64
-OUTPUT_COLUMNS = (
-    [f"strain_out_{i}" for i in range(1, 7)] + [f"strain_in_{i}" for i in range(1, 7)]
-    + ["acc_x", "acc_y", "acc_z", "gyro_p", "gyro_q", "gyro_r"]
-    + [f"tip_acc_{a}_{i}" for a in "xyz" for i in range(1, 7)]
-    + list(STATE_NAMES_RB) + [f"omega_{i}" for i in range(1, 7)]
-    + [f"thrust_{i}" for i in range(1, 7)] + ["wind_u", "wind_v", "wind_w", "fault_active"]
-)
-assert len(OUTPUT_COLUMNS) == N_OUT
+
+@njit(cache=True, inline="always")
+def inflow_offset(n_r):
+    """Index of the first inflow state: after the rigid body (12) and the n_r rotor speeds."""
+    return N_RB + n_r
+
+
+# ---- output channels (one row per sample), n_r rotors/booms ----------------------------------
+# strain_out (n_r) | strain_in (n_r) | acc 3 | gyro 3 | tip_acc (3·n_r, axis-major) | truth 12 |
+# omega (n_r) | thrust (n_r) | wind 3 | fault_active 1;  hexacopter: 0, 6, 12, 15, 18, 36, 48,
+# 54, 60, 63 and 64 columns
+@njit(cache=True, inline="always")
+def out_offsets(n_r):
+    """(strain_out, strain_in, acc, gyro, tip, truth, omega, thrust, wind, fault, n_out)."""
+    tip = 2 * n_r + 6
+    truth = tip + 3 * n_r
+    omega = truth + N_RB
+    wind = omega + 2 * n_r
+    return 0, n_r, 2 * n_r, 2 * n_r + 3, tip, truth, omega, omega + n_r, wind, wind + 3, wind + 4
+
+
+def n_outputs(n_r: int) -> int:
+    """Columns of an output row for n_r rotors (7·n_r + 22)."""
+    return int(out_offsets(n_r)[-1])
+
+
+def n_sensor_outputs(n_r: int) -> int:
+    """The leading output columns that carry sensor errors: strains, IMU and tip accelerometers
+    (everything before the truth block)."""
+    return int(out_offsets(n_r)[5])
+
+
+def output_columns(n_r: int) -> list[str]:
+    """Record column names for n_r rotors, in output-row order (architecture.md)."""
+    r = range(1, n_r + 1)
+    cols = ([f"strain_out_{i}" for i in r] + [f"strain_in_{i}" for i in r]
+            + ["acc_x", "acc_y", "acc_z", "gyro_p", "gyro_q", "gyro_r"]
+            + [f"tip_acc_{a}_{i}" for a in "xyz" for i in r]
+            + list(STATE_NAMES_RB) + [f"omega_{i}" for i in r]
+            + [f"thrust_{i}" for i in r] + ["wind_u", "wind_v", "wind_w", "fault_active"])
+    assert len(cols) == n_outputs(n_r)
+    return cols
 
 # ---- loop options (integer-valued float64 vector) --------------------------------------------
 LO_N_STEPS, LO_N_CTRL, LO_N_BLOCK, LO_BLOCK_MEAN, LO_FULL, LO_TWO_WAY, LO_LIMIT = range(7)
@@ -151,12 +181,13 @@ RW_HEAD = 2  # then a (s×s), C (s×s), m (s), b (s), c (s)
 CMD_U0, CMD_U1, CMD_T_CHANGE, CMD_V, CMD_Z, CMD_PSI = range(6)
 
 
-def state_names(n_x: int) -> list[str]:
-    """Names of the flat state vector entries (for divergence messages)."""
-    names = list(STATE_NAMES_RB) + [f"omega_{i}" for i in range(1, 7)]
-    names += [f"inflow_{i}[{k}]" for i in range(1, 7) for k in range(n_x)]
+def state_names(n_x: int, n_r: int) -> list[str]:
+    """Names of the flat state vector entries (for divergence messages), n_r rotors/booms."""
+    r = range(1, n_r + 1)
+    names = list(STATE_NAMES_RB) + [f"omega_{i}" for i in r]
+    names += [f"inflow_{i}[{k}]" for i in r for k in range(n_x)]
     dm = ("eta_w1", "eta_w2", "eta_v1", "eta_v2")
-    names += [f"boom_{i}.{n}" for i in range(1, 7) for n in dm + tuple(f"d{d}" for d in dm)]
+    names += [f"boom_{i}.{n}" for i in r for n in dm + tuple(f"d{d}" for d in dm)]
     return names
 
 
@@ -169,9 +200,10 @@ def state_names(n_x: int) -> list[str]:
 def vehicle_rhs(t, y, omega_cmd, failed6, turb_hub, gust_arr, ap, hubs, spin, rp, tab, n_x,
                 tip_vel, corr_F, corr_M, turb_cg, out_dy, loads6, out_fm, w_vhub, w_om, jac,
                 out_J):
-    """d y/dt for rigid body + motors + inflow; writes the rotor loads (6, 8) and out_fm =
+    """d y/dt for rigid body + motors + inflow; writes the rotor loads (n_r, 8) and out_fm =
     (total non-gravitational force, moment about the CG) in body axes. jac: also the inflow
-    Jacobian of each rotor, out_J (6, n_x, n_x) = ∂(dx_i/dt)/∂x_i (rotor.rotors_step_jac).
+    Jacobian of each rotor, out_J (n_r, n_x, n_x) = ∂(dx_i/dt)/∂x_i (rotor.rotors_step_jac).
+    n_r = hubs.shape[0] rotors (the vehicle layout).
 
     Hub air velocity (physics-reference §2.1 step 1): V_i = v + ω×r_i + u̇_tip,i − (v_w + ω_w×r_i)
     − C_be v_gust,e; the fuselage sees v − v_w − v_gust (drag at the CG, no moments).
@@ -185,20 +217,21 @@ def vehicle_rhs(t, y, omega_cmd, failed6, turb_hub, gust_arr, ap, hubs, spin, rp
     gb0 = C[0, 0] * ge[0] + C[0, 1] * ge[1] + C[0, 2] * ge[2]
     gb1 = C[1, 0] * ge[0] + C[1, 1] * ge[1] + C[1, 2] * ge[2]
     gb2 = C[2, 0] * ge[0] + C[2, 1] * ge[1] + C[2, 2] * ge[2]
-    for i in range(6):
+    n_r = hubs.shape[0]
+    i_in = inflow_offset(n_r)
+    for i in range(n_r):
         rx, ry, rz = hubs[i, 0], hubs[i, 1], hubs[i, 2]
         w_vhub[i, 0] = u + q * rz - r * ry + tip_vel[i, 0] - turb_hub[i, 0] - gb0
         w_vhub[i, 1] = v + r * rx - p * rz + tip_vel[i, 1] - turb_hub[i, 1] - gb1
         w_vhub[i, 2] = w + p * ry - q * rx + tip_vel[i, 2] - turb_hub[i, 2] - gb2
         w_om[i] = 0.0 if failed6[i] else y[I_OMEGA + i]
-    nI = 6 * n_x
-    dx_in = out_dy[I_INFLOW:I_INFLOW + nI]
+    nI = n_r * n_x
+    dx_in = out_dy[i_in:i_in + nI]
     if jac:
-        rotor.rotors_step_jac(w_om, spin, w_vhub, y[I_INFLOW:I_INFLOW + nI], rp, tab, loads6,
-                              dx_in, out_J)
+        rotor.rotors_step_jac(w_om, spin, w_vhub, y[i_in:i_in + nI], rp, tab, loads6, dx_in,
+                              out_J)
     else:
-        rotor.rotors_step(w_om, spin, w_vhub, y[I_INFLOW:I_INFLOW + nI], rp, tab, loads6,
-                          dx_in)
+        rotor.rotors_step(w_om, spin, w_vhub, y[i_in:i_in + nI], rp, tab, loads6, dx_in)
     va = np.empty(3)
     va[0] = u - turb_cg[0] - gb0
     va[1] = v - turb_cg[1] - gb1
@@ -209,7 +242,7 @@ def vehicle_rhs(t, y, omega_cmd, failed6, turb_hub, gust_arr, ap, hubs, spin, rp
     tau = ap[AP_TAU]
     jr = ap[AP_JR]
     h_z = 0.0
-    for i in range(6):
+    for i in range(n_r):
         fx, fy, fz = loads6[i, 0], loads6[i, 1], loads6[i, 2]
         rx, ry, rz = hubs[i, 0], hubs[i, 1], hubs[i, 2]
         F0 += fx
@@ -234,27 +267,30 @@ def vehicle_rhs(t, y, omega_cmd, failed6, turb_hub, gust_arr, ap, hubs, spin, rp
 @njit(cache=True)
 def _sample(y, x_boom, loads6, fm, ap, gust_arr, t, turb6, etadd, Q, tip_f, eps_o, eps_i,
             omega_b, omega_dot_b, f_cg, fault_on, geom, modal, out):
-    """One output row at time t (layout OUT_*)."""
+    """One output row at time t (layout ``out_offsets``; n_r = loads6.shape[0] rotors)."""
+    n_r = loads6.shape[0]
+    o_so, o_si, o_acc, o_gyro, o_tip, o_truth, o_om, o_thr, o_wind, o_fault, _ = \
+        out_offsets(n_r)
     boom.root_strain(x_boom, modal, eps_o, eps_i)
     boom.tip_specific_force(x_boom, etadd, f_cg, omega_b, omega_dot_b, geom, modal, tip_f)
-    for i in range(6):
-        out[OUT_STRAIN_OUT + i] = eps_o[i]
-        out[OUT_STRAIN_IN + i] = eps_i[i]
+    for i in range(n_r):
+        out[o_so + i] = eps_o[i]
+        out[o_si + i] = eps_i[i]
         for a in range(3):
-            out[OUT_TIP + 6 * a + i] = tip_f[i, a]
-        out[OUT_OMEGA + i] = y[I_OMEGA + i]
-        out[OUT_THRUST + i] = loads6[i, 6]
+            out[o_tip + n_r * a + i] = tip_f[i, a]
+        out[o_om + i] = y[I_OMEGA + i]
+        out[o_thr + i] = loads6[i, 6]
     for a in range(3):
-        out[OUT_ACC + a] = f_cg[a]
-        out[OUT_GYRO + a] = omega_b[a]
+        out[o_acc + a] = f_cg[a]
+        out[o_gyro + a] = omega_b[a]
     for k in range(N_RB):
-        out[OUT_TRUTH + k] = y[k]
+        out[o_truth + k] = y[k]
     C = dcm_be(y[3], y[4], y[5])
     ge = np.empty(3)
     atmosphere.gust_velocity_earth(t, gust_arr, ge)
     for a in range(3):
-        out[OUT_WIND + a] = turb6[a] + C[a, 0] * ge[0] + C[a, 1] * ge[1] + C[a, 2] * ge[2]
-    out[OUT_FAULT] = 1.0 if fault_on else 0.0
+        out[o_wind + a] = turb6[a] + C[a, 0] * ge[0] + C[a, 1] * ge[1] + C[a, 2] * ge[2]
+    out[o_fault] = 1.0 if fault_on else 0.0
 
 
 @njit(cache=True)
@@ -277,8 +313,8 @@ def _invert_stage_matrices(J6, d, inv6, work):
 def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, failed6,
                   turb_hub, gust_arr, ap, hubs, spin, rp, tab, n_x, tip_vel, corr_F, corr_M,
                   turb_cg, w_vhub, w_om, J6, Fw, Lw, fmw, lmean, fcg_m, omb_m, omd_m):
-    """One Rosenbrock-W step of length h from ts on y[:n_rk] (in place), W = blockdiag(0_18,
-    J_1..J_6): rigid body and motors explicit, inflow linearly implicit (Hairer & Wanner II
+    """One Rosenbrock-W step of length h from ts on y[:n_rk] (in place), W = blockdiag(0_(12+n_r),
+    J_1..J_n_r): rigid body and motors explicit, inflow linearly implicit (Hairer & Wanner II
     §IV.7 (7.25), transformed variables u_i = Σ_j γ_ij k_j):
         (I/(hγ) − W) u_i = f(t + c_i h, y + Σ_j a_ij u_j) + Σ_j (C_ij/h) u_j,  y ← y + Σ m_j u_j.
     F0/L0/fm0: f, loads and force/moment at (ts, y) (stage 1). Adds wsub·b_i-weighted stage
@@ -291,7 +327,9 @@ def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, 
     o_m = o_C + n_st * n_st
     o_b = o_m + n_st
     o_c = o_b + n_st
-    n_rk = I_INFLOW + 6 * n_x
+    n_r = hubs.shape[0]
+    i_in = inflow_offset(n_r)
+    n_rk = i_in + n_r * n_x
     hg = h * gam
     inv_h = 1.0 / h
     inv_mass = 1.0 / ap[AP_MASS]
@@ -328,10 +366,10 @@ def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, 
             for k in range(n_rk):
                 rhs[k] += cf * Uj[k]
         Ui = U[i]
-        for k in range(I_INFLOW):
+        for k in range(i_in):
             Ui[k] = hg * rhs[k]
-        for r in range(6):
-            o = I_INFLOW + r * n_x
+        for r in range(n_r):
+            o = i_in + r * n_x
             Mi = inv6[r]
             rr = rhs[o:o + n_x]
             Ur = Ui[o:o + n_x]
@@ -344,8 +382,8 @@ def _rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, omega_cmd, 
                 for k in range(n_x):
                     Ur[k] += Mi[k, c] * rc
         wb = wsub * rw[o_b + i]
-        for r in range(6):
-            for c in range(6):
+        for r in range(n_r):
+            for c in range(N_HUB_LOADS):
                 lmean[r, c] += wb * Lo[r, c]
         for a in range(3):
             fcg_m[a] += wb * fmo[a] * inv_mass
@@ -378,8 +416,12 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
     rosw = int(opts[LO_METHOD]) == METHOD_ROSW
     n_jac = int(opts[LO_N_JAC])
     h = dt / n_sub
-    n_rk = I_INFLOW + 6 * n_x
-    n_y = n_rk + N_BOOM
+    n_r = hubs.shape[0]  # rotors (and booms: one per rotor, layout.py)
+    i_in = inflow_offset(n_r)
+    n_rk = i_in + n_r * n_x
+    n_y = n_rk + boom_geom.shape[0] * boom.N_STATES_PER_BOOM
+    o_fault = out_offsets(n_r)[9]
+    n_out = out_rec.shape[1]
     y = y0.copy()
     z = z0.copy()
     x_turb = x_turb0.copy()
@@ -388,14 +430,14 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
     k2 = np.empty(n_rk)
     k3 = np.empty(n_rk)
     k4 = np.empty(n_rk)
-    loads = np.zeros((4, 6, rotor.N_LOADS))
-    fm = np.zeros((4, 6))
-    w_vhub = np.zeros((6, 3))
-    w_om = np.empty(6)
-    turb6 = np.zeros(6)
-    turb_hub = np.zeros((6, 3))
-    tip_vel = np.zeros((6, 3))
-    tip_disp = np.zeros((6, 3))
+    loads = np.zeros((4, n_r, rotor.N_LOADS))
+    fm = np.zeros((4, 6))  # total force (3) and moment (3) per stage
+    w_vhub = np.zeros((n_r, 3))
+    w_om = np.empty(n_r)
+    turb6 = np.zeros(6)  # Dryden u v w p q r at the CG
+    turb_hub = np.zeros((n_r, 3))
+    tip_vel = np.zeros((n_r, 3))
+    tip_disp = np.zeros((n_r, 3))
     corr_F = np.zeros(3)
     corr_M = np.zeros(3)
     new_F = np.zeros(3)
@@ -403,19 +445,20 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
     c4 = np.empty(4)
     e4 = np.empty(4)
     zdot = np.empty(4)
-    om_sat = np.empty(6)
-    omega_cmd = np.empty(6)
-    scale6 = np.ones(6)
-    failed6 = np.zeros(6, dtype=np.bool_)
-    Q = np.zeros(24)
-    etadd = np.zeros(24)
-    zero24 = np.zeros(24)
-    tip_f = np.zeros((6, 3))
-    eps_o = np.zeros(6)
-    eps_i = np.zeros(6)
-    row = np.zeros(N_OUT)
-    acc = np.zeros(N_OUT)
-    lmean = np.zeros((6, rotor.N_LOADS))
+    om_sat = np.empty(n_r)
+    omega_cmd = np.empty(n_r)
+    scale6 = np.ones(n_r)
+    failed6 = np.zeros(n_r, dtype=np.bool_)
+    n_q = boom.N_DM * boom_geom.shape[0]
+    Q = np.zeros(n_q)
+    etadd = np.zeros(n_q)
+    zero24 = np.zeros(n_q)
+    tip_f = np.zeros((n_r, 3))
+    eps_o = np.zeros(n_r)
+    eps_i = np.zeros(n_r)
+    row = np.zeros(n_out)
+    acc = np.zeros(n_out)
+    lmean = np.zeros((n_r, rotor.N_LOADS))
     f_cg = np.zeros(3)
     om_b = np.zeros(3)
     omd_b = np.zeros(3)
@@ -427,16 +470,16 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
     vel_air = opts[LO_VEL_AIR] > 0.5
     ge_c = np.zeros(3)
     boom_thrust = opts[LO_BOOM_THRUST] > 0.5
-    boom_loads = np.zeros((6, rotor.N_LOADS))  # the thrust-only boom loads (tip_loads=thrust)
+    boom_loads = np.zeros((n_r, rotor.N_LOADS))  # the thrust-only boom loads (tip_loads=thrust)
     wts = np.array([1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0])
     # Rosenbrock-W: inflow Jacobian, (I/(hγ) − J_i)⁻¹ per rotor, stage increments U_i
-    J6 = np.zeros((6, n_x, n_x))
-    inv6 = np.zeros((6, n_x, n_x))
+    J6 = np.zeros((n_r, n_x, n_x))
+    inv6 = np.zeros((n_r, n_x, n_x))
     w_inv = np.zeros((n_x, n_x))
     gam = rw[RW_GAMMA]
     U = np.zeros((max(int(rw[RW_S]), 1), n_rk))
-    om_J = np.full(6, -1.0)  # effective rotor speeds and hub air velocities at the last refresh
-    v_J = np.zeros((6, 3))
+    om_J = np.full(n_r, -1.0)  # effective rotor speeds and hub air velocities at the last refresh
+    v_J = np.zeros((n_r, 3))
     j_J = -n_jac
     rhs = np.empty(n_rk)
     mass = ap[AP_MASS]
@@ -476,14 +519,14 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
             actuator_model_step(z, mixer_pinv, om_sat, alpha)
         fault.speed_scale(t, fault_arr, scale6)
         fault.failed(t, fault_arr, failed6)
-        for i in range(6):
+        for i in range(n_r):
             omega_cmd[i] = om_sat[i] * scale6[i]
         atmosphere.hub_turbulence(turb6, hubs, turb_hub)
         # ---- stage 1 and the output sample at t_j ---------------------------------------------
         jac_now = False
         if rosw and j < n_steps:
             jac_now = j - j_J >= n_jac
-            for i in range(6):
+            for i in range(n_r):
                 om_eff = 0.0 if failed6[i] else y[I_OMEGA + i]
                 if abs(om_eff - om_J[i]) > JAC_OMEGA_TOL * max(om_J[i], 1.0):
                     jac_now = True
@@ -500,7 +543,7 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
             stats[0] += 1.0
             _invert_stage_matrices(J6, 1.0 / (h * gam), inv6, w_inv)
             j_J = j
-            for i in range(6):
+            for i in range(n_r):
                 om_J[i] = w_om[i]
                 for a in range(3):
                     v_J[i, a] = w_vhub[i, a]
@@ -509,7 +552,7 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
             om_b[a] = y[9 + a]
             omd_b[a] = k1[9 + a]
         if boom_thrust:
-            for i in range(6):
+            for i in range(n_r):
                 boom_loads[i, 2] = loads[0, i, 2]
             boom.boom_generalised_forces(boom_loads, f_cg, om_b, omd_b, boom_geom, boom_modal, Q)
         else:
@@ -534,19 +577,19 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
                 eps_i, om_b, omd_b, f_cg, fault.fault_active(t, fault_arr), boom_geom,
                 boom_modal, row)
         if full:
-            for c in range(N_OUT):
+            for c in range(n_out):
                 out_full[j, c] = row[c]
         if j > 0:
             if block_mean:
-                for c in range(N_OUT):
+                for c in range(n_out):
                     acc[c] += row[c]
                 n_acc += 1
             if j % n_block == 0:
-                for c in range(N_OUT):
+                for c in range(n_out):
                     out_rec[i_rec, c] = acc[c] / n_acc if block_mean else row[c]
                     acc[c] = 0.0
                 # the fault flag is a state at t_k, not an average
-                out_rec[i_rec, OUT_FAULT] = row[OUT_FAULT]
+                out_rec[i_rec, o_fault] = row[o_fault]
                 n_acc = 0
                 i_rec += 1
         if j == n_steps:
@@ -598,8 +641,8 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
                 omb_m[a] += wts[3] * ys[9 + a] / n_sub
             for st in range(4):
                 ws = wts[st] / n_sub
-                for i in range(6):
-                    for c in range(6):
+                for i in range(n_r):
+                    for c in range(N_HUB_LOADS):
                         lmean[i, c] += ws * loads[st, i, c]
                 for a in range(3):
                     fcg_m[a] += ws * fm[st, a] / mass
@@ -610,8 +653,8 @@ def run_loop(y0, z0, x_turb0, noise, opts, dt, cmd, ap, hubs, spin, mixer, mixer
                 y[k] += h * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]) / 6.0
         # ---- booms: exact ZOH step with the RK4-weighted mean loads and base motion ----------
         if boom_thrust:
-            for i in range(6):
-                for c in range(6):
+            for i in range(n_r):
+                for c in range(N_HUB_LOADS):
                     if c != 2:
                         lmean[i, c] = 0.0  # F_z = −T alone (lmean is rebuilt every step)
         boom.boom_generalised_forces(lmean, fcg_m, omb_m, omd_m, boom_geom, boom_modal, Q)
@@ -653,13 +696,13 @@ def steady_rotor(omega, s, v_hub, x, rp, tab, loads, tgt, tol, max_iter):
 
 @njit(cache=True)
 def steady_vehicle(x12, omega6, hubs, spin, rp, tab, x_inflow6, loads6, tol, max_iter):
-    """All six rotors at their steady inflow in still air (trim, linearisation, initial state)."""
+    """Every rotor at its steady inflow in still air (trim, linearisation, initial state)."""
     n_x = x_inflow6.shape[1]
     tgt = np.empty(n_x)
     vh = np.empty(3)
     worst = 0
     u, v, w, p, q, r = x12[6], x12[7], x12[8], x12[9], x12[10], x12[11]
-    for i in range(6):
+    for i in range(hubs.shape[0]):
         rx, ry, rz = hubs[i, 0], hubs[i, 1], hubs[i, 2]
         vh[0] = u + q * rz - r * ry
         vh[1] = v + r * rx - p * rz
@@ -690,10 +733,12 @@ def rotor_tables(sim) -> tuple[np.ndarray, np.ndarray]:
 
 
 def momentum_inflow_guess(sim, weight: float, n_x: int) -> np.ndarray:
-    """Hover momentum inflow v_h = sqrt(T/2ρA) as the first state (v_m = √3·x_0, rotor.py)."""
-    T = weight * sim.vehicle.g / 6.0
+    """Hover momentum inflow v_h = sqrt(T/2ρA) as the first state (v_m = √3·x_0, rotor.py),
+    the weight shared by the vehicle's n_rotors."""
+    n_r = int(sim.vehicle.n_rotors)
+    T = weight * sim.vehicle.g / float(n_r)
     vh = math.sqrt(T / (2.0 * sim.vehicle.rho * math.pi * sim.rotor.radius**2))
-    x = np.zeros((6, n_x))
+    x = np.zeros((n_r, n_x))
     x[:, 0] = vh / math.sqrt(3.0)
     return x
 
@@ -712,7 +757,7 @@ class QuasiSteadyVehicle:
 
     def loads(self, x12: np.ndarray, omega6: np.ndarray) -> QuasiSteadyLoads:
         af = self.airframe
-        loads6 = np.zeros((6, rotor.N_LOADS))
+        loads6 = np.zeros((af.n_rotors, rotor.N_LOADS))
         x_in = self._x.copy()
         it = steady_vehicle(np.asarray(x12, float), np.asarray(omega6, float), af.hubs, af.spin,
                             self.rp, self.tab, x_in, loads6, self.tol, self.max_iter)
@@ -740,7 +785,7 @@ RK4_STABLE_RADIUS = 2.5  # |λ|·h inside RK4's stability region near the negati
 
 
 def inflow_stiffness(qs: QuasiSteadyVehicle, trim, omega_max: float) -> float:
-    """Largest |λ| (1/s) of the inflow Jacobian ∂ẋ/∂x (loads feedback included) over the six
+    """Largest |λ| (1/s) of the inflow Jacobian ∂ẋ/∂x (loads feedback included) over the
     rotors at trim, scaled by omega_max/Ω_i: the inflow dynamics run on τ = Ωt, so their
     eigenvalues grow in proportion to the rotor speed at a similar loading."""
     af = qs.airframe
@@ -748,7 +793,7 @@ def inflow_stiffness(qs: QuasiSteadyVehicle, trim, omega_max: float) -> float:
     worst = 0.0
     loads = np.zeros(rotor.N_LOADS)
     dp, dm = np.zeros(qs.n_x), np.zeros(qs.n_x)
-    for i in range(6):
+    for i in range(af.n_rotors):
         vh = x12[6:9] + np.cross(x12[9:12], af.hubs[i])
         om = float(trim.omega[i])
         x0 = trim.loads.inflow[i]
@@ -768,16 +813,17 @@ def inflow_stiffness(qs: QuasiSteadyVehicle, trim, omega_max: float) -> float:
 def vehicle_jacobian(y, om_cmd, gust, ap, hubs, spin, rp, tab, n_x, want_inflow_jac=False):
     """Central-difference Jacobian A = ∂f/∂y of ``vehicle_rhs`` (rigid body, motors, inflow) at
     y in still air, no boom coupling, with the rotors commanded to om_cmd; with want_inflow_jac
-    also the analytic per-rotor inflow Jacobians J6 (6, n_x, n_x) at y (else None)."""
-    n_rk = I_INFLOW + 6 * n_x
-    z3, z63 = np.zeros(3), np.zeros((6, 3))
-    J6 = np.zeros((6, n_x, n_x))
+    also the analytic per-rotor inflow Jacobians J6 (n_r, n_x, n_x) at y (else None)."""
+    n_r = hubs.shape[0]
+    n_rk = inflow_offset(n_r) + n_r * n_x
+    z3, z_hub = np.zeros(3), np.zeros((n_r, 3))
+    J6 = np.zeros((n_r, n_x, n_x))
 
     def f(yy, jac=False):
         out = np.zeros(n_rk)
-        vehicle_rhs(0.0, yy, om_cmd, np.zeros(6, np.bool_), z63, gust, ap, hubs, spin, rp, tab,
-                    n_x, z63, z3, z3, np.zeros(6), out, np.zeros((6, rotor.N_LOADS)),
-                    np.zeros(6), np.zeros((6, 3)), np.zeros(6), jac, J6)
+        vehicle_rhs(0.0, yy, om_cmd, np.zeros(n_r, np.bool_), z_hub, gust, ap, hubs, spin, rp,
+                    tab, n_x, z_hub, z3, z3, np.zeros(6), out, np.zeros((n_r, rotor.N_LOADS)),
+                    np.zeros(6), np.zeros((n_r, 3)), np.zeros(n_r), jac, J6)
         return out
 
     A = np.empty((n_rk, n_rk))
@@ -799,15 +845,16 @@ def slow_stiffness(qs: QuasiSteadyVehicle, trim, tau_motor: float) -> float:
     A_ss − A_sf A_ff⁻¹ A_fs (inflow at equilibrium), by central differences of vehicle_rhs."""
     af = qs.airframe
     n_x = qs.n_x
-    n_rk = I_INFLOW + 6 * n_x
+    i_in = inflow_offset(af.n_rotors)
+    n_rk = i_in + af.n_rotors * n_x
     y0 = np.zeros(n_rk)
     y0[:N_RB] = trim.x12
-    y0[I_OMEGA:I_INFLOW] = trim.omega
-    y0[I_INFLOW:] = trim.loads.inflow.ravel()
+    y0[I_OMEGA:i_in] = trim.omega
+    y0[i_in:] = trim.loads.inflow.ravel()
     gust = atmosphere.pack_gust(atmosphere.GustParams())
     om_cmd = np.asarray(trim.omega, float).copy()
     A, _ = vehicle_jacobian(y0, om_cmd, gust, af.params, af.hubs, af.spin, qs.rp, qs.tab, n_x)
-    s_, f_ = slice(0, I_INFLOW), slice(I_INFLOW, n_rk)
+    s_, f_ = slice(0, i_in), slice(i_in, n_rk)
     A_ss = A[s_, s_]
     A_red = A_ss - A[s_, f_] @ np.linalg.solve(A[f_, f_], A[f_, s_])
     lam = max(np.max(np.abs(np.linalg.eigvals(A_ss))), np.max(np.abs(np.linalg.eigvals(A_red))))
@@ -935,6 +982,14 @@ class ModelPack:
     rw: np.ndarray  # Rosenbrock-W tableau (rosw_tableau), also passed (unused) for rk4
     method: str  # "rosw" (Rosenbrock-W, tableau sim.integrator.rosw_tableau) or "rk4"
 
+    @property
+    def n_rotors(self) -> int:
+        return int(self.hubs.shape[0])
+
+    @property
+    def output_columns(self) -> list[str]:
+        return output_columns(self.n_rotors)
+
 
 def _steps(key: str, ratio: float) -> int:
     n = round(ratio)
@@ -976,17 +1031,20 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     if trim is None:
         trim = solve_trim(qs, float(sim.flight.speed), float(sim.flight.heading))
     n_x = qs.n_x
-    n_rk = I_INFLOW + 6 * n_x
-    y0 = np.zeros(n_rk + N_BOOM)
+    layout = af.layout
+    n_r = layout.n_rotors
+    i_in = inflow_offset(n_r)
+    n_rk = i_in + n_r * n_x
+    y0 = np.zeros(n_rk + boom.n_boom_states(layout.n_booms))
     y0[:N_RB] = trim.x12
     y0[2] = -float(sim.flight.altitude)
-    y0[I_OMEGA:I_INFLOW] = trim.omega
-    y0[I_INFLOW:n_rk] = trim.loads.inflow.ravel()
+    y0[I_OMEGA:i_in] = trim.omega
+    y0[i_in:n_rk] = trim.loads.inflow.ravel()
     bp = boom.BoomParams.from_config(sim.boom, sim.vehicle)
-    bpk = boom.pack_boom(bp, dt)
+    bpk = boom.pack_boom(bp, dt, layout)
     # booms at their static deflection under the trim loads (no start-up transient)
     f_cg = trim.loads.force_b / af.mass
-    Q0 = np.zeros(24)
+    Q0 = np.zeros(boom.N_DM * layout.n_booms)
     loads0 = np.ascontiguousarray(trim.loads.rotor_loads)
     thrust_only = getattr(sim.boom, "tip_loads", "all") == "thrust"
     if thrust_only:
@@ -1001,7 +1059,7 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     x_turb0 = np.zeros(atmosphere.N_TURB_STATES)
     atmosphere.dryden_init(turb, noise[0], x_turb0)
     gust = atmosphere.pack_gust(atmosphere.GustParams.from_config(sim.gust))
-    faults = fault.pack_fault_schedule(fault.FaultSchedule.from_config(sim.fault))
+    faults = fault.pack_fault_schedule(fault.FaultSchedule.from_config(sim.fault, n_r), n_r)
 
     fl = sim.flight
     u1 = fl.speed if fl.speed_final is None else fl.speed_final
@@ -1046,20 +1104,20 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
         sched_speeds=arrays.speeds, sched_x=arrays.x_trim, sched_c=arrays.c_trim,
         sched_K=arrays.K, gust=gust, turb=turb, fault=np.ascontiguousarray(faults),
         boom_geom=bpk.geom, boom_modal=bpk.modal, boom_Phi=bpk.Phi, boom_Gam=bpk.Gam,
-        n_records=n_steps // n_block, names=tuple(state_names(n_x)), lam_max=lam_max,
+        n_records=n_steps // n_block, names=tuple(state_names(n_x, n_r)), lam_max=lam_max,
         rw=rw, method=method,
     )
 
 
 def run_pack(mp: ModelPack):
-    """Run ``run_loop`` on a pack: (record (n_records, N_OUT), full (n+1, N_OUT) or None,
-    (code, step, index, value))."""
+    """Run ``run_loop`` on a pack: (record (n_records, n_out), full (n+1, n_out) or None,
+    (code, step, index, value)); n_out = ``n_outputs(mp.n_rotors)``."""
     rec, full, status, _ = run_pack_stats(mp)
     return rec, full, status
 
 
 def rhs_evaluations(mp: ModelPack) -> int:
-    """Vehicle RHS (6-rotor BET) evaluations of one run: per step n_sub·s for Rosenbrock-W
+    """Vehicle RHS (all-rotor BET) evaluations of one run: per step n_sub·s for Rosenbrock-W
     (s stages), 4·n_sub for RK4, plus the output sample at the final time."""
     n_steps = int(mp.opts[LO_N_STEPS])
     n_sub = int(mp.opts[LO_N_SUB])
@@ -1070,8 +1128,9 @@ def rhs_evaluations(mp: ModelPack) -> int:
 def run_pack_stats(mp: ModelPack):
     """``run_pack`` plus the number of inflow-Jacobian refreshes (Rosenbrock-W)."""
     n_steps = int(mp.opts[LO_N_STEPS])
-    rec = np.zeros((mp.n_records, N_OUT))
-    full = np.zeros((n_steps + 1, N_OUT) if mp.opts[LO_FULL] > 0.5 else (1, N_OUT))
+    n_out = n_outputs(mp.n_rotors)
+    rec = np.zeros((mp.n_records, n_out))
+    full = np.zeros((n_steps + 1, n_out) if mp.opts[LO_FULL] > 0.5 else (1, n_out))
     stats = np.zeros(2)
     status = run_loop(mp.y0, mp.z0, mp.x_turb0, mp.noise, mp.opts, mp.dt, mp.cmd, mp.ap,
                       mp.hubs, mp.spin, mp.mixer, mp.mixer_pinv, mp.rp, mp.tab, mp.n_x,

@@ -91,9 +91,9 @@ def _as_sim(cfg) -> tuple[SimConfig, str | None]:
                       f"{type(cfg).__name__}")
 
 
-def _frame(t: np.ndarray, rows: np.ndarray) -> pd.DataFrame:
+def _frame(t: np.ndarray, rows: np.ndarray, columns: list[str]) -> pd.DataFrame:
     data = {"t": t.astype(np.float64)}
-    for k, name in enumerate(model.OUTPUT_COLUMNS):
+    for k, name in enumerate(columns):
         data[name] = rows[:, k]
     df = pd.DataFrame(data)
     df["fault_active"] = df["fault_active"] > 0.5
@@ -101,28 +101,28 @@ def _frame(t: np.ndarray, rows: np.ndarray) -> pd.DataFrame:
 
 
 def ground_tare_strain(mp: model.ModelPack) -> tuple[np.ndarray, np.ndarray]:
-    """(ε_out (6,), ε_in (6,)): root strains of the booms at rest on level ground — gravity
+    """(ε_out (n,), ε_in (n,)): root strains of the n booms at rest on level ground — gravity
     only (f_cg = (0, 0, −g), no body rates) and no rotor loads — at static equilibrium."""
+    n_b = mp.boom_geom.shape[0]
     f_cg = np.array([0.0, 0.0, -float(mp.ap[AP_G])])
-    Q = np.zeros(24)
-    boom.boom_generalised_forces(np.zeros((6, 8)), f_cg, np.zeros(3), np.zeros(3),
+    Q = np.zeros(boom.N_DM * n_b)
+    boom.boom_generalised_forces(np.zeros((n_b, 8)), f_cg, np.zeros(3), np.zeros(3),
                                  mp.boom_geom, mp.boom_modal, Q)
     x = boom.initial_state(Q, mp.boom_modal)  # η = Q/(m ω²), boom.static_modal_response
-    eps_out, eps_in = np.zeros(6), np.zeros(6)
+    eps_out, eps_in = np.zeros(n_b), np.zeros(n_b)
     boom.root_strain(x, mp.boom_modal, eps_out, eps_in)
     return eps_out, eps_in
 
 
 def _subtract_tare(df: pd.DataFrame, tare: tuple[np.ndarray, np.ndarray]) -> None:
-    for i in range(6):
+    for i in range(len(tare[0])):
         df[f"strain_out_{i + 1}"] -= tare[0][i]
         df[f"strain_in_{i + 1}"] -= tare[1][i]
 
 
-def _first_lost_sample(rec: np.ndarray, altitude: float):
+def _first_lost_sample(rec: np.ndarray, altitude: float, cols: list[str]):
     """(index of the first fs-rate sample beyond a LOST_* limit, (state, value, limit, unit)),
     or (None, None) if the record stays in controlled flight."""
-    cols = model.OUTPUT_COLUMNS
     checks = (("phi", np.abs(rec[:, cols.index("phi")]), LOST_TILT, "rad"),
               ("theta", np.abs(rec[:, cols.index("theta")]), LOST_TILT, "rad"),
               ("altitude error", np.abs(-rec[:, cols.index("Z")] - altitude), LOST_ALTITUDE, "m"),
@@ -159,7 +159,8 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
         n_keep = max(0, min(mp.n_records, (step - 1) // n_block))
     # a loss of control before (or without) a numerical divergence: the first sample beyond
     # LOST_TILT / LOST_ALTITUDE ends the controlled record
-    k_lost, what = _first_lost_sample(rec[:n_keep], float(sim.flight.altitude))
+    cols = mp.output_columns
+    k_lost, what = _first_lost_sample(rec[:n_keep], float(sim.flight.altitude), cols)
     if k_lost is not None:
         name, value, limit, unit = what
         lost = VehicleLost((k_lost + 1) / fs, name, value, limit, unit, sid)
@@ -172,18 +173,19 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
         full = None if full is None else full[:n_keep * n_block + 1]
         status = str(lost)
     t = np.arange(1, rec.shape[0] + 1) / fs
-    truth = _frame(t, rec)
+    truth = _frame(t, rec, cols)
     tare = ground_tare_strain(mp) if sim.sensors.tare else None
     if tare is not None:
         _subtract_tare(truth, tare)
     seed = int(scenario_seed_sequence(int(sim.seed), sid, "sensors").generate_state(1)[0])
-    noisy = apply_sensor_errors({c: truth[c].to_numpy() for c in model.OUTPUT_COLUMNS[:36]},
+    sensed = cols[:model.n_sensor_outputs(mp.n_rotors)]
+    noisy = apply_sensor_errors({c: truth[c].to_numpy() for c in sensed},
                                 SensorParams.from_config(sim.sensors), seed)
     for c, v in noisy.items():
         truth[c] = v
     full_df = None
     if full is not None:
-        full_df = _frame(np.arange(full.shape[0]) * mp.dt, full)
+        full_df = _frame(np.arange(full.shape[0]) * mp.dt, full, cols)
         if tare is not None:
             _subtract_tare(full_df, tare)
     return SimResult(truth, full_df, mp, status)

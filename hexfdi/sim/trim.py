@@ -32,8 +32,8 @@ class QuasiSteadyLoads:
 
     force_b: np.ndarray  # (3,) N, rotors + fuselage drag (no gravity), body axes
     moment_b: np.ndarray  # (3,) N m about the CG
-    rotor_loads: np.ndarray  # (6, 8) Fx Fy Fz Mx My Mz T Q per rotor (rotor.py layout)
-    inflow: np.ndarray  # (6, n_x) steady inflow states (rotor.py units)
+    rotor_loads: np.ndarray  # (n_rotors, 8) Fx Fy Fz Mx My Mz T Q per rotor (rotor.py layout)
+    inflow: np.ndarray  # (n_rotors, n_x) steady inflow states (rotor.py units)
     drag_b: np.ndarray  # (3,) N, fuselage drag alone
 
 
@@ -45,7 +45,7 @@ class TrimPoint:
     theta: float  # rad
     w: float  # m/s, body w giving level flight
     controls: np.ndarray  # (4,) Ω0 ΩR ΩP ΩY, rad/s
-    omega: np.ndarray  # (6,) rotor speeds, rad/s
+    omega: np.ndarray  # (n_rotors,) rotor speeds, rad/s
     x12: np.ndarray  # (12,) rigid-body state at trim (X = Y = 0, Z = 0)
     loads: QuasiSteadyLoads = field(repr=False)
     residual: float  # max |acceleration| left, m/s² or rad/s²
@@ -152,7 +152,7 @@ def _hover_omega_guess(model) -> float:
     lo, hi = max(af.params[AP_OMEGA_MIN], 50.0), af.params[AP_OMEGA_MAX]
 
     def thrust(om):
-        return -model.loads(x, np.full(6, om)).force_b[2] - m * g
+        return -model.loads(x, np.full(af.n_rotors, om)).force_b[2] - m * g
 
     if thrust(hi) < 0.0:
         raise TrimError(f"weight {m:g} kg exceeds the hover thrust at omega_max = {hi:g} rad/s")

@@ -18,7 +18,6 @@ from hexfdi.sim.boom import (
     MC_I0,
     MC_MASS,
     MC_OMEGA,
-    N_BOOM_STATES,
     BoomParams,
     boom_accel,
     boom_generalised_forces,
@@ -29,6 +28,7 @@ from hexfdi.sim.boom import (
     hub_reaction,
     initial_state,
     modal_table,
+    n_boom_states,
     pack_boom,
     phi,
     ritz_matrices,
@@ -38,6 +38,8 @@ from hexfdi.sim.boom import (
     tip_kinematics,
     tip_specific_force,
 )
+
+N_BOOM_STATES = n_boom_states(6)  # the default hexacopter's six booms
 
 G = 9.81
 R_ARM = 0.3048

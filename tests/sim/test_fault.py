@@ -110,8 +110,7 @@ def test_same_rotor_twice_is_rejected():
 
 
 @pytest.mark.parametrize("kw,msg", [
-    ({"rotor": 0, "degradation": 0.5}, r"fault.rotor = 0 is outside the allowed range \[1, 6\]"),
-    ({"rotor": 7, "degradation": 0.5}, r"fault.rotor = 7"),
+    ({"rotor": 0, "degradation": 0.5}, r"fault.rotor = 0 is outside the allowed range \[1, inf\)"),
     ({"rotor": 1.5, "degradation": 0.5}, r"fault.rotor = 1.5 is not an integer"),
     ({"rotor": 1, "degradation": 1.2}, r"fault.degradation = 1.2 is outside .*\[0, 1\]"),
     ({"rotor": 1, "degradation": -0.1}, r"fault.degradation = -0.1"),
@@ -123,6 +122,18 @@ def test_same_rotor_twice_is_rejected():
 def test_bad_fault_fields_name_field_value_and_range(kw, msg):
     with pytest.raises(ConfigError, match=msg):
         RotorFault(**kw)
+
+
+def test_a_rotor_beyond_the_vehicles_rotor_count_is_rejected_and_within_it_accepted():
+    cfg = {"kind": "rotor", "rotor": 7, "degradation": 0.5}
+    with pytest.raises(ConfigError, match=r"fault.rotor = 7 is outside the allowed range \[1, 6\]"):
+        FaultSchedule.from_config(cfg, n_rotors=6)
+    with pytest.raises(ConfigError, match=r"fault.rotor = 7 is outside the allowed range \[1, 4\]"):
+        pack_fault_schedule([RotorFault(rotor=7, degradation=0.5)], n_rotors=4)
+    sched = pack_fault_schedule(FaultSchedule.from_config(cfg, n_rotors=8), n_rotors=8)
+    out = np.ones(8)
+    speed_scale(3.0, sched, out)  # an octocopter's rotor 7 is degraded, the others not
+    np.testing.assert_array_equal(out, [1, 1, 1, 1, 1, 1, 0.5, 1])
 
 
 def test_unknown_fault_kind_is_rejected():

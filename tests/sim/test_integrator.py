@@ -14,7 +14,8 @@ from hexfdi.config import compose, sim_params
 from hexfdi.sim import model, rotor
 from hexfdi.sim.controller import design_schedule
 
-COLS = model.OUTPUT_COLUMNS
+COLS = model.output_columns(6)  # the default hexacopter
+I_IN = model.inflow_offset(6)  # first inflow state of the hexacopter
 GROUPS = {
     "strain": [c for c in COLS if c.startswith("strain_")],
     "attitude": ["phi", "theta", "psi"],
@@ -187,19 +188,19 @@ def _vehicle_linearisation(mp, omega, v_body):
     rotors at ``omega`` (rad/s, commanded too), the inflow at its steady state for the hub
     velocities of body velocity ``v_body`` (no rotation), in still air."""
     n_x = mp.n_x
-    n_rk = model.I_INFLOW + 6 * n_x
+    n_rk = I_IN + 6 * n_x
     y = np.zeros(n_rk)
-    y[model.I_OMEGA:model.I_INFLOW] = omega
+    y[model.I_OMEGA:I_IN] = omega
     y[6:9] = v_body
     for i in range(6):
-        y[model.I_INFLOW + i * n_x:model.I_INFLOW + (i + 1) * n_x] = rotor.steady_inflow(
+        y[I_IN + i * n_x:I_IN + (i + 1) * n_x] = rotor.steady_inflow(
             omega, mp.spin[i], np.asarray(v_body, float), mp.rp, mp.tab)
     om_cmd = np.full(6, float(omega))
     A, J6 = model.vehicle_jacobian(y, om_cmd, mp.gust, mp.ap, mp.hubs, mp.spin, mp.rp, mp.tab,
                                    n_x, want_inflow_jac=True)
     W = np.zeros((n_rk, n_rk))
     for i in range(6):
-        o = model.I_INFLOW + i * n_x
+        o = I_IN + i * n_x
         W[o:o + n_x, o:o + n_x] = J6[i]
     return A, W
 
@@ -241,10 +242,10 @@ def test_run_from_omega_max_matches_reference(schedule):
         mp = model.pack_model(sim, "omega_max", schedule=schedule, **kw)
         y0 = mp.y0.copy()
         om = sim.rotor.omega_max
-        y0[model.I_OMEGA:model.I_INFLOW] = om
+        y0[model.I_OMEGA:I_IN] = om
         v = y0[6:9]
         for i in range(6):
-            o = model.I_INFLOW + i * mp.n_x
+            o = I_IN + i * mp.n_x
             y0[o:o + mp.n_x] = rotor.steady_inflow(om, mp.spin[i], v, mp.rp, mp.tab)
         packs[key] = dataclasses.replace(mp, y0=y0)
     ref, _, st_ref = model.run_pack(packs["ref"])

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from hexfdi.config import ConfigError, compose
-from hexfdi.sim.model import OUTPUT_COLUMNS
+from hexfdi.sim.model import output_columns
 from hexfdi.sim.simulate import SimulationDiverged, simulate
 
 
@@ -15,7 +15,7 @@ def short():
 
 
 def test_record_has_the_architecture_columns_at_fs(short):
-    assert list(short.columns) == ["t", *OUTPUT_COLUMNS]
+    assert list(short.columns) == ["t", *output_columns(6)]
     assert np.allclose(short.t, np.arange(1, 21) / 10.0)
     assert short.fault_active.dtype == bool
     # healthy hover-class strain: negative, tens of µε (physics-reference §3.4)
@@ -136,7 +136,7 @@ def test_first_lost_sample_picks_the_earliest_limit_crossing():
     from hexfdi.sim import model
     from hexfdi.sim.simulate import LOST_ALTITUDE, LOST_TILT, _first_lost_sample
 
-    cols = model.OUTPUT_COLUMNS
+    cols = model.output_columns(6)
     rec = np.zeros((50, len(cols)))
     rec[:, cols.index("Z")] = -5.0
     assert _first_lost_sample(rec, 5.0) == (None, None)
