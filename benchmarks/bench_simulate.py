@@ -87,11 +87,11 @@ def _rot_jac_loop(n, om, spin, vh, xin, rp, tab, L, dx, J):
 
 
 @njit
-def _rhs_loop(n, y, J, om, failed, turb_hub, gust, ap, hubs, spin, rp, tab, n_x, tip_vel,
-              corr_F, corr_M, turb_cg, dy, L, fm, w_vhub, w_om):
+def _rhs_loop(n, y, J, veh, rot, om, failed, turb_hub, turb_cg, gust, tip_vel, corr_F, corr_M,
+              dy, L, fm, w_vhub, w_om):
     for _ in range(n):
-        model.vehicle_rhs(0.0, y, om, failed, turb_hub, gust, ap, hubs, spin, rp, tab, n_x,
-                          tip_vel, corr_F, corr_M, turb_cg, dy, L, fm, w_vhub, w_om, False, J)
+        model.vehicle_rhs(0.0, y, veh, rot, om, failed, turb_hub, turb_cg, gust, tip_vel, corr_F,
+                          corr_M, dy, L, fm, w_vhub, w_om, False, J)
 
 
 @njit
@@ -181,9 +181,10 @@ def main() -> None:
     rp, tab, spin = mp.rp, mp.tab, mp.spin
     dy = np.zeros(n_rk)
     fm = np.zeros(6)
-    rhs_args = (om, np.zeros(6, np.bool_), np.zeros((6, 3)), mp.gust, mp.ap, mp.hubs, mp.spin,
-                mp.rp, mp.tab, mp.n_x, np.zeros((6, 3)), np.zeros(3), np.zeros(3), np.zeros(6),
-                dy, L, fm, np.zeros((6, 3)), np.zeros(6))
+    _, veh, rota, *_ = mp.groups()
+    rhs_args = (veh, rota, om, np.zeros(6, np.bool_), np.zeros((6, 3)), np.zeros(6), mp.gust,
+                np.zeros((6, 3)), np.zeros(3), np.zeros(3), dy, L, fm, np.zeros((6, 3)),
+                np.zeros(6))
     xb = y[n_rk:].copy()
     boom_args = (L, np.array([0.0, 0.0, -9.81]), np.zeros(3), mp.boom_geom, mp.boom_modal,
                  mp.boom_Phi, mp.boom_Gam, xb, np.zeros(24), np.zeros(24))

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 # name: (module:function, one-line help). A stage whose module is absent is not listed.
 STAGES: dict[str, tuple[str, str]] = {
-    "simulate": ("hexfdi.sim.simulate:run", "simulate one scenario, write paths.output (Parquet)"),
+    "simulate": ("hexfdi.stages.simulate:run", "simulate one scenario, write paths.output"),
     "scenarios": ("hexfdi.scenarios:run", "expand a grid into the scenario index of a study"),
     "features": ("hexfdi.features:run", "build the training feature table from simulated records"),
     "train": ("hexfdi.train:run", "train the perceptron and the Scheffé regressions (MLflow)"),

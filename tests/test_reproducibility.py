@@ -78,9 +78,9 @@ def test_the_controller_design_cache_key_follows_the_blas_and_numpy_settings(mon
     """A design made with other OpenBLAS kernels differs in the last bits (and so would every
     record flown with it), so it must not be loaded from the disk cache."""
     from hexfdi.config import compose, sim_params
-    from hexfdi.sim import controller
+    from hexfdi.stages import simulate as stage
 
     sim = sim_params(compose([]))
-    k0 = controller._design_key(sim)
+    k0 = stage.design_cache_key(sim)
     monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
-    assert controller._design_key(sim) != k0
+    assert stage.design_cache_key(sim) != k0

@@ -84,7 +84,8 @@ d < 0.7) stay within 0.47 rad, 0.96 m and |r| ≤ 0.33 rad/s. The calm complete 
 Python side::
 
     design = design_point(model, speed, state_max=None, input_max=None) -> DesignPoint
-    sched  = design_schedule(sim: SimConfig) -> Schedule            # cached (memory + disk)
+    sched  = design_schedule(sim: SimConfig) -> Schedule    # once per process (the disk
+                                                             # cache: hexfdi/stages/simulate.py)
     gains  = sched.at_weight(weight) -> ScheduleArrays               # arrays for control_law
 """
 
@@ -92,20 +93,16 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import re
-import zipfile
-from dataclasses import asdict, dataclass, is_dataclass
-from pathlib import Path
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import scipy.linalg as sla
 from numba import njit
 
-import hexfdi
 from hexfdi.config import ConfigError
 from hexfdi.sim.airframe import AP_TAU, MIX_UNREALISED, MIX_YAW_REDUCED
 from hexfdi.sim.frames import wrap_angle
+from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
 from hexfdi.sim.trim import TrimPoint, accelerations, solve_trim
 
 N_X = 10  # u v w p q r φ θ ψ Z
@@ -391,105 +388,37 @@ def design_schedule_for(model_factory, speeds, weights_kg, Q=None, R=None,
     return Schedule(speeds, weights_kg, xt, ct, ot, Ks, As, Bs, ev)
 
 
-def _module_file(name: str) -> Path | None:
-    """The source file of a hexfdi module (None for a module outside the package)."""
-    root = Path(__file__).resolve().parents[1]  # the hexfdi package
-    parts = name.split(".")
-    if parts[0] != "hexfdi":
-        return None
-    base = root.joinpath(*parts[1:])
-    for f in (base.with_suffix(".py"), base / "__init__.py"):
-        if f.is_file():
-            return f
-    return None
-
-
-# an import statement of a hexfdi module, at any indentation (imports inside functions count)
-_IMPORT_RE = re.compile(r"^[ \t]*(?:from[ \t]+(hexfdi[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)"
-                        r"|import[ \t]+(hexfdi[\w.]*))", re.MULTILINE)
-
-
-def design_sources() -> list[Path]:
-    """The source files the design is computed from: this module and every hexfdi module it
-    imports, transitively, with their parent packages (the static import graph, imports inside
-    functions included, so hexfdi.sim.model's QuasiSteadyVehicle and what it uses are in).
-    Read with a regular expression, not ``ast`` (0.3 s for these files on a loaded machine);
-    an import quoted in a docstring only adds a file, which can only make the key stricter."""
-    todo, seen = ["hexfdi.sim.controller"], {}
-    while todo:
-        name = todo.pop()
-        f = _module_file(name)
-        if f is None or name in seen:
-            continue
-        seen[name] = f
-        for m in _IMPORT_RE.finditer(f.read_text(encoding="utf-8")):
-            mod = m[1] or m[3]
-            todo.append(mod)
-            todo += [".".join(mod.split(".")[:k]) for k in range(1, mod.count(".") + 1)]
-            for item in re.sub(r"#[^\n]*", "", m[2] or "").strip().strip("()").split(","):
-                if item.split():
-                    todo.append(f"{mod}.{item.split()[0]}")  # a submodule, if it is one
-    return sorted(set(seen.values()))
-
-
-_SOURCE_HASH: list[str] = []
-
-
-def source_hash() -> str:
-    """sha256 of the design's source files (:func:`design_sources`), computed once per process:
-    a code change anywhere the design reads redesigns, and checkouts that differ in that code
-    never share a cache file (the hand-kept version number it replaces did both only when
-    someone remembered to bump it)."""
-    if not _SOURCE_HASH:
-        h = hashlib.sha256()
-        root = Path(__file__).resolve().parents[2]
-        for f in design_sources():
-            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
-        _SOURCE_HASH.append(h.hexdigest())
-    return _SOURCE_HASH[0]
-
-
-def _design_key(sim) -> str:
-    """Hash of everything the design depends on: vehicle, rotor, controller (not flight/wind),
-    the default weights, and the source of the code that designs (:func:`source_hash`)."""
-    parts = {k: _plain(getattr(sim, k)) for k in ("vehicle", "rotor", "controller")}
-    parts["controller"].pop("velocity_reference", None)  # a run-time switch, not in the design
-    parts["source"] = source_hash()
+def design_key(sim) -> str:
+    """Hash of everything in the config the design depends on: vehicle, rotor, controller (not
+    flight/wind; not ``velocity_reference``, a run-time switch), the default weights and, for
+    the PID design, its gains. ``sim`` is a ``SimConfig`` (dataclasses). The disk cache
+    (hexfdi/stages/simulate.py) adds the design's source code and the BLAS settings."""
+    parts = {k: asdict(getattr(sim, k)) for k in ("vehicle", "rotor", "controller")}
+    parts["controller"].pop("velocity_reference", None)
     parts["defaults"] = [DEFAULT_STATE_MAX.tolist(), DEFAULT_INPUT_MAX.tolist()]
     if parts["controller"].get("design") == "pid":
         parts["pid"] = [PID_ATTITUDE, PID_YAW, PID_HEAVE, PID_SPEED]
-    # the BLAS kernels and numpy loops the design ran with (hexfdi/__init__.py): a design made
-    # with other ones differs in the last bits and so would the records (issue 18)
-    parts["libraries"] = {v: os.environ.get(v, "") for v in sorted(hexfdi.X86_64_DEFAULTS)}
     return hashlib.sha1(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def _plain(obj):
-    if is_dataclass(obj):
-        return asdict(obj)
-    from omegaconf import OmegaConf
-
-    return OmegaConf.to_container(obj, resolve=True)
-
-
-def cache_dir() -> Path:
-    """Disk cache of designed schedules: $HEXFDI_CACHE or ~/.cache/hexfdi."""
-    return Path(os.environ.get("HEXFDI_CACHE", Path.home() / ".cache" / "hexfdi"))
+def design(sim) -> Schedule:
+    """Design the scheduled controller of a ``SimConfig`` for its vehicle layout (no cache):
+    at every (sim.controller.schedule_speeds × schedule_weights) on the quasi-steady model."""
+    c = sim.controller
+    Q, R = weights(q_weights=list(c.q_weights), r_weights=list(c.r_weights))
+    return design_schedule_for(lambda wgt: QuasiSteadyVehicle(sim, wgt), list(c.schedule_speeds),
+                               list(c.schedule_weights) or [sim.flight.weight], Q, R,
+                               design=str(getattr(c, "design", "lqr")))
 
 
-def design_schedule(sim, use_disk: bool = True) -> Schedule:
-    """The controller of a ``SimConfig``: in-process cache, then disk cache, then design.
-
-    The key hashes sim.vehicle, sim.rotor and sim.controller (and the default weights) and the
-    design's source code, so a change of any of them redesigns; flight, wind, faults and
-    sensors do not enter the design. A disk file is used only if it carries this key and its
-    content checksum matches (:func:`schedule_checksum`); a stale, corrupt or edited file is
-    redesigned and replaced.
-    """
-    key = _design_key(sim)
+def design_schedule(sim, designer=None) -> Schedule:
+    """The controller of a ``SimConfig``, designed once per process and vehicle/rotor/controller
+    configuration (``design_key``). ``designer(sim) -> Schedule`` replaces ``design`` on a miss
+    (the simulate stage passes its disk cache, hexfdi/stages/simulate.py)."""
+    key = design_key(sim)
     hit = _MEMORY.get(key)
     if hit is None:
-        hit = _load_or_design(key, sim, use_disk)
+        hit = (designer or design)(sim)
         if len(_MEMORY) >= 16:
             _MEMORY.pop(next(iter(_MEMORY)))
         _MEMORY[key] = hit
@@ -497,56 +426,6 @@ def design_schedule(sim, use_disk: bool = True) -> Schedule:
 
 
 _MEMORY: dict[str, Schedule] = {}
-_FIELDS = tuple(Schedule.__dataclass_fields__)
-
-
-def schedule_checksum(key: str, arrays) -> str:
-    """sha256 over the key and every array of a schedule (name, dtype, shape and bytes)."""
-    h = hashlib.sha256(key.encode())
-    for f in _FIELDS:
-        a = np.ascontiguousarray(arrays[f])
-        h.update(f"{f}|{a.dtype.str}|{a.shape}".encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
-
-
-def load_cached(path: Path, key: str) -> Schedule | None:
-    """The schedule in ``path`` if it is intact and designed for ``key``, else None."""
-    try:
-        with np.load(path, allow_pickle=False) as d:
-            arrays = {f: d[f] for f in _FIELDS}
-            stored_key, stored_sum = str(d["key"]), str(d["checksum"])
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
-        return None  # absent, truncated, not an npz, or written before the checksum
-    if stored_key != key or stored_sum != schedule_checksum(key, arrays):
-        return None
-    return Schedule(*(arrays[f] for f in _FIELDS))
-
-
-def _load_or_design(key: str, sim, use_disk: bool) -> Schedule:
-    from hexfdi.atomic import atomic_path
-
-    path = cache_dir() / f"controller-{key}.npz"
-    if use_disk:
-        hit = load_cached(path, key)
-        if hit is not None:
-            return hit
-    from hexfdi.sim.model import QuasiSteadyVehicle
-
-    c = sim.controller
-    Q, R = weights(q_weights=list(c.q_weights), r_weights=list(c.r_weights))
-    sched = design_schedule_for(lambda wgt: QuasiSteadyVehicle(sim, wgt), list(c.schedule_speeds),
-                                list(c.schedule_weights) or [sim.flight.weight], Q, R,
-                                design=str(getattr(c, "design", "lqr")))
-    if use_disk:
-        arrays = {f: getattr(sched, f) for f in _FIELDS}
-        try:
-            with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-                np.savez(fh, key=np.array(key), checksum=np.array(schedule_checksum(key, arrays)),
-                         **arrays)
-        except OSError:
-            pass  # no writable cache: the in-process cache still serves this process
-    return sched
 
 
 # ------------------------------------------------------------------------------------------------

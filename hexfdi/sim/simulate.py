@@ -1,4 +1,5 @@
-"""simulate(cfg) → pandas.DataFrame (one scenario), and the ``hexfdi simulate`` stage.
+"""simulate(cfg) → pandas.DataFrame: one scenario's record (the ``hexfdi simulate`` stage that
+writes it is hexfdi/stages/simulate.py).
 
 The record (architecture.md "Simulation record") is sampled at ``sim.sensors.fs``: t_k = k/fs,
 k = 1 … duration·fs, each sample the block mean over (t_k − 1/fs, t_k] of the full-rate signals
@@ -19,24 +20,23 @@ when level); tare = false gives the untared strains.
 The initial state is the trim at the commanded speed and weight (inflow at its steady state,
 booms at their static deflection under the trim loads), so a calm healthy record starts steady.
 A full-rate, noise-free record of every integrator step (t = 0, dt, …) is returned by
-``simulate_detailed`` when ``sim.sensors.full_rate`` is true; ``run`` then also writes it next
-to the record as ``<stem>.full.parquet``.
+``simulate_detailed`` when ``sim.sensors.full_rate`` is true; the stage then also writes it
+next to the record as ``<stem>.full.parquet``.
 """
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from hexfdi.config import ConfigError, SimConfig, sim_params
-from hexfdi.sim import boom, model
+from hexfdi.sim import boom, pack, state
 from hexfdi.sim.airframe import AP_G
 from hexfdi.sim.atmosphere import scenario_seed_sequence
 from hexfdi.sim.jit import compile_progress
+from hexfdi.sim.loop import run_loop
 from hexfdi.sim.sensors import SensorParams, apply_sensor_errors
 
 
@@ -73,7 +73,7 @@ LOST_ALTITUDE = 5.0  # m, |altitude − commanded altitude|; and never below the
 class SimResult:
     record: pd.DataFrame  # fs-rate record with sensor errors
     full: pd.DataFrame | None  # full-rate noise-free signals (sensors.full_rate), else None
-    pack: model.ModelPack
+    pack: pack.ModelPack
     status: str = "ok"  # or the divergence / lost-control message (sim.on_divergence=truncate)
 
 
@@ -100,7 +100,7 @@ def _frame(t: np.ndarray, rows: np.ndarray, columns: list[str]) -> pd.DataFrame:
     return df
 
 
-def ground_tare_strain(mp: model.ModelPack) -> tuple[np.ndarray, np.ndarray]:
+def ground_tare_strain(mp: pack.ModelPack) -> tuple[np.ndarray, np.ndarray]:
     """(ε_out (n,), ε_in (n,)): root strains of the n booms at rest on level ground — gravity
     only (f_cg = (0, 0, −g), no body rates) and no rotor loads — at static equilibrium."""
     n_b = mp.boom_geom.shape[0]
@@ -143,14 +143,14 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
     """
     sim, sid = _as_sim(cfg)
     sid = scenario_id or sid or "adhoc"
-    with compile_progress(model.run_loop):  # a line on stderr while numba compiles (cold)
-        mp = model.pack_model(sim, sid, schedule=schedule)
-        rec, full, (code, step, idx, value) = model.run_pack(mp)
+    with compile_progress(run_loop):  # a line on stderr while numba compiles (cold)
+        mp = pack.pack_model(sim, sid, schedule=schedule)
+        rec, full, (code, step, idx, value) = pack.run_pack(mp)
     fs = float(sim.sensors.fs)
     status = "ok"
     lost: SimulationDiverged | None = None
     n_keep = rec.shape[0]
-    n_block = int(mp.opts[model.LO_N_BLOCK])  # integrator steps per output interval
+    n_block = int(mp.opts[state.LO_N_BLOCK])  # integrator steps per output interval
     if code != 0:
         name = mp.names[idx] if 0 <= idx < len(mp.names) else f"state[{idx}]"
         lost = SimulationDiverged(step * mp.dt, name, float(value), sid)
@@ -178,7 +178,7 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
     if tare is not None:
         _subtract_tare(truth, tare)
     seed = int(scenario_seed_sequence(int(sim.seed), sid, "sensors").generate_state(1)[0])
-    sensed = cols[:model.n_sensor_outputs(mp.n_rotors)]
+    sensed = cols[:state.n_sensor_outputs(mp.n_rotors)]
     noisy = apply_sensor_errors({c: truth[c].to_numpy() for c in sensed},
                                 SensorParams.from_config(sim.sensors), seed)
     for c, v in noisy.items():
@@ -195,25 +195,3 @@ def simulate(cfg, scenario_id: str | None = None) -> pd.DataFrame:
     """The fs-rate record of one scenario (architecture.md columns; float64 here, float32 on
     disk). Raises ``SimulationDiverged`` naming the time and the state that blew up."""
     return simulate_detailed(cfg, scenario_id).record
-
-
-def run(cfg) -> int:
-    """``hexfdi simulate <overrides>``: simulate and write ``paths.output`` (one Parquet)."""
-    from hexfdi.config import to_dict
-    from hexfdi.io import write_record
-    from hexfdi.scenarios import scenario_metadata
-
-    res = simulate_detailed(cfg)
-    out = Path(str(cfg.paths.output))
-    meta = scenario_metadata(cfg)
-    meta["status"] = res.status
-    if res.status != "ok":
-        print(f"hexfdi simulate: WARNING {res.status}; record truncated to "
-              f"{len(res.record) / float(cfg.sim.sensors.fs):g} s", file=sys.stderr)
-    config = to_dict(cfg)
-    write_record(out, res.record, meta, config)
-    if res.full is not None:
-        write_record(out.with_name(out.stem + ".full.parquet"), res.full, meta, config)
-    print(f"hexfdi simulate: wrote {out} ({len(res.record)} samples at "
-          f"{cfg.sim.sensors.fs:g} Hz)")
-    return 0

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import hexfdi.sim.controller as ctl
+import hexfdi.stages.simulate as stage
 from hexfdi.atomic import NEW_STALE_SECONDS, atomic_path, sweep_stale
 from hexfdi.cli import main
 from hexfdi.config import compose, sim_params
@@ -148,7 +149,7 @@ def fake_design(monkeypatch, tmp_path):
 
 def _fresh(sim):
     ctl._MEMORY.clear()
-    return ctl.design_schedule(sim)
+    return stage.design_schedule(sim)
 
 
 def test_cached_design_is_reused_only_when_intact(fake_design):
@@ -167,23 +168,23 @@ def test_cached_design_is_reused_only_when_intact(fake_design):
         np.savez(fh, **arrays)
     redone = _fresh(sim)
     assert len(calls) == 2 and np.array_equal(redone.K, first.K)
-    assert ctl.load_cached(path, ctl._design_key(sim)) is not None  # rewritten intact
+    assert stage.load_cached(path, stage.design_cache_key(sim)) is not None  # rewritten intact
     # truncated file, and a file of another key under this name: redesigned, not used
     path.write_bytes(path.read_bytes()[:100])
     _fresh(sim)
     assert len(calls) == 3
     other = compose(["sim.rotor.omega_max=900"])
-    other_path = cache / f"controller-{ctl._design_key(sim_params(other))}.npz"
+    other_path = cache / f"controller-{stage.design_cache_key(sim_params(other))}.npz"
     path.replace(other_path)
-    assert ctl.load_cached(other_path, ctl._design_key(sim_params(other))) is None
+    assert stage.load_cached(other_path, stage.design_cache_key(sim_params(other))) is None
 
 
 def test_design_key_follows_the_source_of_the_design(monkeypatch):
-    names = {p.relative_to(REPO / "hexfdi").as_posix() for p in ctl.design_sources()}
-    assert {"sim/controller.py", "sim/model.py", "sim/trim.py", "sim/rotor.py",
+    names = {p.relative_to(REPO / "hexfdi").as_posix() for p in stage.design_sources()}
+    assert {"sim/controller.py", "sim/quasi_steady.py", "sim/trim.py", "sim/rotor.py",
             "sim/inflow.py", "sim/airframe.py", "config.py"} <= names
     assert "report/stage.py" not in names and "train.py" not in names
     sim = sim_params(compose([]))
-    key = ctl._design_key(sim)
-    monkeypatch.setattr(ctl, "_SOURCE_HASH", ["0" * 64])  # as if any of those files changed
-    assert ctl._design_key(sim) != key
+    key = stage.design_cache_key(sim)
+    monkeypatch.setattr(stage, "_SOURCE_HASH", ["0" * 64])  # as if any of those files changed
+    assert stage.design_cache_key(sim) != key

@@ -171,7 +171,8 @@ def test_noise_free_unaliased_record_survives_the_parquet_round_trip(tmp_path):
     disk: equal to 1e-7 relative)."""
     from hexfdi.config import compose
     from hexfdi.io import read_record
-    from hexfdi.sim.simulate import run, simulate
+    from hexfdi.sim.simulate import simulate
+    from hexfdi.stages.simulate import run
 
     over = ["sim.duration=2", "sim/turbulence=severe", "sim.sensors.strain_noise=0",
             "sim.sensors.anti_alias=none"]

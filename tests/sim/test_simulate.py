@@ -49,7 +49,7 @@ def test_fault_flag_and_zero_thrust_after_complete_loss():
 
 def test_run_writes_one_parquet(tmp_path):
     from hexfdi.io import read_scenario_meta
-    from hexfdi.sim.simulate import run
+    from hexfdi.stages.simulate import run
 
     out = tmp_path / "rec.parquet"
     assert run(compose(["sim.duration=1", f"paths.output={out}"])) == 0
@@ -139,18 +139,18 @@ def test_first_lost_sample_picks_the_earliest_limit_crossing():
     cols = model.output_columns(6)
     rec = np.zeros((50, len(cols)))
     rec[:, cols.index("Z")] = -5.0
-    assert _first_lost_sample(rec, 5.0) == (None, None)
+    assert _first_lost_sample(rec, 5.0, cols) == (None, None)
     rec[30:, cols.index("theta")] = -(LOST_TILT + 0.1)
     rec[20:, cols.index("Z")] = -5.0 + LOST_ALTITUDE + 0.5  # sinking: 0.5 m beyond the limit
-    k, (name, value, limit, unit) = _first_lost_sample(rec, 5.0)
+    k, (name, value, limit, unit) = _first_lost_sample(rec, 5.0, cols)
     assert (k, name, limit, unit) == (20, "altitude error", LOST_ALTITUDE, "m")
     assert value == pytest.approx(LOST_ALTITUDE + 0.5)
     rec[10, cols.index("phi")] = LOST_TILT + 0.01
-    assert _first_lost_sample(rec, 5.0)[0] == 10
+    assert _first_lost_sample(rec, 5.0, cols)[0] == 10
     # flying 2 m up, a 2.5 m sink is within LOST_ALTITUDE but below the ground
     low = np.zeros((5, len(cols)))
     low[:, cols.index("Z")] = [-2.0, -1.0, 0.0, 0.5, 0.5]
-    k, (name, value, limit, unit) = _first_lost_sample(low, 2.0)
+    k, (name, value, limit, unit) = _first_lost_sample(low, 2.0, cols)
     assert (k, name, value, limit) == (3, "depth below ground", 0.5, 0.0)
 
 

@@ -1,0 +1,182 @@
+"""``hexfdi simulate``: one scenario → one Parquet record (``paths.output``), and the controller
+design's disk cache.
+
+Why here and not in hexfdi/sim: the simulator is pure (config in, arrays and a DataFrame out);
+writing the record (hexfdi.io), its metadata (hexfdi.scenarios) and keeping designed controller
+schedules on disk are the stage's business (tests/test_import_rules.py).
+
+Design cache: ``$HEXFDI_CACHE`` (default ~/.cache/hexfdi) holds ``controller-<key>.npz``. The
+key hashes the configuration the design reads (``controller.design_key``: sim.vehicle,
+sim.rotor, sim.controller), the source of every hexfdi module the design imports
+(``design_sources``), and the BLAS/numpy settings of hexfdi/__init__.py (a design from other
+OpenBLAS kernels moved the records by up to 4·10⁻¹⁷ strain). A file is used only if it carries
+this key and its content checksum matches (``schedule_checksum``); a stale, corrupt or edited
+file is redesigned and replaced, atomically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+import hexfdi
+from hexfdi.atomic import atomic_path
+from hexfdi.config import sim_params, to_dict
+from hexfdi.io import write_record
+from hexfdi.scenarios import scenario_metadata
+from hexfdi.sim import controller
+from hexfdi.sim.controller import Schedule
+from hexfdi.sim.simulate import simulate_detailed
+
+# ------------------------------------------------------------------------------------------------
+# controller design disk cache
+# ------------------------------------------------------------------------------------------------
+
+
+def _module_file(name: str) -> Path | None:
+    """The source file of a hexfdi module (None for a module outside the package)."""
+    root = Path(hexfdi.__file__).resolve().parent  # the hexfdi package
+    parts = name.split(".")
+    if parts[0] != "hexfdi":
+        return None
+    base = root.joinpath(*parts[1:])
+    for f in (base.with_suffix(".py"), base / "__init__.py"):
+        if f.is_file():
+            return f
+    return None
+
+
+# an import statement of a hexfdi module, at any indentation (imports inside functions count)
+_IMPORT_RE = re.compile(r"^[ \t]*(?:from[ \t]+(hexfdi[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)"
+                        r"|import[ \t]+(hexfdi[\w.]*))", re.MULTILINE)
+
+
+def design_sources() -> list[Path]:
+    """The source files the design is computed from: hexfdi/sim/controller.py and every hexfdi
+    module it imports, transitively, with their parent packages (the static import graph,
+    imports inside functions included, so hexfdi.sim.quasi_steady and what it uses are in).
+    Read with a regular expression, not ``ast`` (0.3 s for these files on a loaded machine);
+    an import quoted in a docstring only adds a file, which can only make the key stricter."""
+    todo, seen = ["hexfdi.sim.controller"], {}
+    while todo:
+        name = todo.pop()
+        f = _module_file(name)
+        if f is None or name in seen:
+            continue
+        seen[name] = f
+        for m in _IMPORT_RE.finditer(f.read_text(encoding="utf-8")):
+            mod = m[1] or m[3]
+            todo.append(mod)
+            todo += [".".join(mod.split(".")[:k]) for k in range(1, mod.count(".") + 1)]
+            for item in re.sub(r"#[^\n]*", "", m[2] or "").strip().strip("()").split(","):
+                if item.split():
+                    todo.append(f"{mod}.{item.split()[0]}")  # a submodule, if it is one
+    return sorted(set(seen.values()))
+
+
+_SOURCE_HASH: list[str] = []
+
+
+def source_hash() -> str:
+    """sha256 of the design's source files (:func:`design_sources`), computed once per process:
+    a code change anywhere the design reads redesigns, and checkouts that differ in that code
+    never share a cache file."""
+    if not _SOURCE_HASH:
+        h = hashlib.sha256()
+        root = Path(hexfdi.__file__).resolve().parents[1]
+        for f in design_sources():
+            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+        _SOURCE_HASH.append(h.hexdigest())
+    return _SOURCE_HASH[0]
+
+
+def design_cache_key(sim) -> str:
+    """The disk-cache key of ``sim``'s design (module docstring)."""
+    parts = {"design": controller.design_key(sim), "source": source_hash(),
+             "libraries": {v: os.environ.get(v, "") for v in sorted(hexfdi.X86_64_DEFAULTS)}}
+    return hashlib.sha1(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Disk cache of designed schedules: $HEXFDI_CACHE or ~/.cache/hexfdi."""
+    return Path(os.environ.get("HEXFDI_CACHE", Path.home() / ".cache" / "hexfdi"))
+
+
+_FIELDS = tuple(Schedule.__dataclass_fields__)
+
+
+def schedule_checksum(key: str, arrays) -> str:
+    """sha256 over the key and every array of a schedule (name, dtype, shape and bytes)."""
+    h = hashlib.sha256(key.encode())
+    for f in _FIELDS:
+        a = np.ascontiguousarray(arrays[f])
+        h.update(f"{f}|{a.dtype.str}|{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def load_cached(path: Path, key: str) -> Schedule | None:
+    """The schedule in ``path`` if it is intact and designed for ``key``, else None."""
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            arrays = {f: d[f] for f in _FIELDS}
+            stored_key, stored_sum = str(d["key"]), str(d["checksum"])
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        return None  # absent, truncated, not an npz, or written before the checksum
+    if stored_key != key or stored_sum != schedule_checksum(key, arrays):
+        return None
+    return Schedule(*(arrays[f] for f in _FIELDS))
+
+
+def disk_cached_design(sim) -> Schedule:
+    """``controller.design(sim)`` through the disk cache (module docstring)."""
+    key = design_cache_key(sim)
+    path = cache_dir() / f"controller-{key}.npz"
+    hit = load_cached(path, key)
+    if hit is not None:
+        return hit
+    sched = controller.design(sim)
+    arrays = {f: getattr(sched, f) for f in _FIELDS}
+    try:
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, key=np.array(key), checksum=np.array(schedule_checksum(key, arrays)),
+                     **arrays)
+    except OSError:
+        pass  # no writable cache: the in-process cache still serves this process
+    return sched
+
+
+def design_schedule(sim) -> Schedule:
+    """The controller of ``sim``: in-process cache, then disk cache, then design."""
+    return controller.design_schedule(sim, designer=disk_cached_design)
+
+
+# ------------------------------------------------------------------------------------------------
+# the stage
+# ------------------------------------------------------------------------------------------------
+
+
+def run(cfg) -> int:
+    """``hexfdi simulate <overrides>``: simulate and write ``paths.output`` (one Parquet; with
+    sim.sensors.full_rate also ``<stem>.full.parquet``)."""
+    res = simulate_detailed(cfg, schedule=design_schedule(sim_params(cfg)))
+    out = Path(str(cfg.paths.output))
+    meta = scenario_metadata(cfg)
+    meta["status"] = res.status
+    if res.status != "ok":
+        print(f"hexfdi simulate: WARNING {res.status}; record truncated to "
+              f"{len(res.record) / float(cfg.sim.sensors.fs):g} s", file=sys.stderr)
+    config = to_dict(cfg)
+    write_record(out, res.record, meta, config)
+    if res.full is not None:
+        write_record(out.with_name(out.stem + ".full.parquet"), res.full, meta, config)
+    print(f"hexfdi simulate: wrote {out} ({len(res.record)} samples at "
+          f"{cfg.sim.sensors.fs:g} Hz)")
+    return 0
