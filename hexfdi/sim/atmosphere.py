@@ -1,6 +1,9 @@
 """Dryden continuous turbulence (exact ZOH / Van Loan discretisation) and the 1-cosine gust.
 
-Public API (the coupled step in ``hexfdi/sim/model.py`` calls the njit kernels directly)::
+Size (≈650 lines, one concern): the Dryden filter, its exact discretisation and its tests' reference
+moments share the parameter layout I_*; the 1-cosine gust is 90 lines of it.
+
+Public API (the time loop, loop.py, and dynamics.py call the njit kernels directly)::
 
     tp    = pack_turbulence(TurbulenceParams(level="severe"))   # float64[N_TURB_PARAMS]
     noise = turbulence_noise(seed, scenario_id, n_steps)        # float64[n_steps + 1, N_NOISE]

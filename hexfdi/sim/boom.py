@@ -1,8 +1,10 @@
 """Flexible booms: Ritz Euler–Bernoulli cantilevers with tip mass, exact ZOH propagation, strain.
 
 Physics: physics-reference §3, seed paper Eqs. 3–5 and Appendix A (Eqs. 10–11), mission.md §1.
+Size (≈590 lines, one concern): the Ritz discretisation and the kernels that read its modal
+table (the column layout MC_*) belong together; most of it is the derivation in docstrings.
 
-Public API (the coupled model in ``hexfdi/sim/model.py`` calls the njit kernels directly)::
+Public API (the time loop, loop.py, calls the njit kernels directly)::
 
     bp   = BoomParams(...)                        # or BoomParams.from_config(sim.boom, sim.vehicle)
     pack = pack_boom(bp, dt)                      # BoomPack of float64 arrays (see below)
@@ -35,7 +37,7 @@ Arrays (all float64, C-contiguous; nothing is allocated inside the kernels):
     Gam        (4, 2) per k: ZOH input vector ∫_0^dt exp(A_k s) ds · (0, 1/m_k).
     etadd      (4·n,) modal accelerations η̈ (from ``boom_accel``).
 
-``boom_step`` advances all 6 booms × 2 directions × 2 modes by one step dt *exactly* for loads Q
+``boom_step`` advances all booms × 2 directions × 2 modes by one step dt *exactly* for loads Q
 held constant over the step (zero-order hold): x_{k+1} = Φ x_k + Γ Q_k. ``out_x`` may be
 ``x_boom`` itself (in-place update). Pass the loads at the step start, or (better, second order
 for smooth loads) their mean over the step, e.g. the RK4-weighted mean of the stage loads.
@@ -62,8 +64,7 @@ for every dt, so it is unconditionally stable; the only error is the load hold. 
 (benchmarks/bench_boom.py; tests/sim/test_boom.py::test_half_step_run_changes_root_strain_...):
 against a 1 ms run, the root strain differs by 0.15 % of the signal with loads held from the step
 start and by 0.03 % with the Simpson (RK4-stage) mean of the loads, for hover thrust ± 20 % with
-content up to 5 Hz. Cost: 0.03 µs per 6-boom ``boom_step``, 0.5 µs per step for the whole chain
-(forces, step, strains, tip accelerometers, hub reaction) on one core.
+content up to 5 Hz (timings: docs/architecture.md "Simulator timings").
 
 Neglected: Coriolis 2ω×u̇ and the ω̇×u, ω×(ω×u) terms in the boom loads (u̇ ≤ 0.05 m/s even while
 ringing after a thrust step, i.e. ≤ 0.2 m/s² at |ω| = 2 rad/s against the ≈ 30 m/s² elastic

@@ -1,5 +1,8 @@
 """Gain-scheduled LQR with integral action, designed on the model linearised at trim points.
 
+Size (≈570 lines, one concern): design, schedule and the njit law that reads the schedule;
+most of the length is the measured reasons for each limit below.
+
 Physics-reference §5 items 2–3. The design model is the rigid body with the inflow *residualised*
 (quasi-steady: the inflow sits at its steady state for every perturbed state, via the steady-inflow
 solver) plus the first-order motor lag τ_m on the four mixer channels. Designing without the lag
@@ -31,7 +34,7 @@ others). The speed command reaches the law through a rate limit of REF_ACCEL_MAX
 (``reference_step``). The controller knows nothing of faults: it sees the rigid-body state only.
 Velocity reference (``sim.controller.velocity_reference``, fidelity study H2): "ground" (default)
 feeds the inertial body u, v; "air" feeds u, v minus the wind at the CG (Dryden linear part +
-gust, body axes; model.py run_loop), so the speed errors, their integrators and the schedule
+gust, body axes; loop.py run_loop), so the speed errors, their integrators and the schedule
 lookup use the air-relative speed, while w, Z and the attitudes stay inertial. Measured (5.5 m/s,
 3 kg, calm, 10 m/s 1-cosine gust with 2 s ramps, tests/sim/test_fidelity.py): holding airspeed
 through such a gust takes a ±10 m/s ground-speed change within 2 s; |θ| reaches 51° and

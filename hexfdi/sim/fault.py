@@ -1,6 +1,6 @@
 """Rotor degradation schedule (physics-reference §5 item 4; mission.md §1).
 
-Public API (the coupled step in ``hexfdi/sim/model.py`` calls the njit kernels directly)::
+Public API (the time loop, loop.py, calls the njit kernels directly)::
 
     sched = pack_fault_schedule(FaultSchedule((RotorFault(rotor=1, degradation=0.5),)))
                                                # float64[n_faults, N_FAULT_FIELDS]

@@ -1,5 +1,8 @@
 """Finite-state dynamic inflow: Peters–He wake (generic M×S, default 3×4) and Pitt–Peters 3-state.
 
+Size (≈820 lines, one concern): the wake tables, the L(χ) assembly and its solve share the
+flat-table header layout (_H_*); splitting them would export those private offsets.
+
 Physics-reference §2.2–2.3. Everything is non-dimensional on ΩR (the dimensional m/s states used by
 ``rotor.py`` are converted there). Time-invariant tables are built here once in pure Python and
 packed into one flat float64 array (``build_inflow_table``); the time-varying pieces (the gain

@@ -1,6 +1,9 @@
 """Blade element theory for a rigid, fixed-pitch, variable-speed rotor (physics-reference §2.1).
 
-Public API (the coupled model in ``hexfdi/sim/model.py`` calls the njit kernels directly)::
+Public API (dynamics.py and quasi_steady.py call the njit kernels directly)::
+
+Size (≈960 lines, one concern): the BET kernels, their analytic inflow Jacobian and the table
+builders they read share private table offsets and must change together.
 
     rp  = pack_rotor_params(RotorParams.from_config(cfg.sim.rotor, rho=cfg.sim.vehicle.rho))
     tab = build_rotor_tables(rp, inflow="peters_he", n_radial=8, n_azimuth=12,
@@ -37,7 +40,7 @@ Integration step: the fastest Peters–He 3×4 inflow eigenvalue is |λ| ≈ 150
 8 m/s, ±10 m/s vertical gusts; ≈ 160 s⁻¹ per m/s of ΩR·V_T + |v|). Explicit RK4 is stable for
 |λ|·dt ≤ 2.78, so it needs dt ≤ 1 ms (dt = 2 ms is unstable). Pitt–Peters: |λ| ≤ 830 s⁻¹. The
 coupled model therefore integrates the inflow linearly implicitly with ``rotors_step_jac``'s
-analytic Jacobian (model.py, Rosenbrock-W); it matches central differences to 1e-8 relative.
+analytic Jacobian (integrators.py, Rosenbrock-W); it matches central differences to 1e-8 relative.
 
 Quadrature layout: element-major tables (e = k_ψ·n_r + i) hold r̄, θ, chord·Gauss weight, sinψ,
 cosψ and the wind-frame inflow basis Φ_k(e) = φ_k(r̄_i)·T_k(ψ), so the induced inflow is λ = Φᵀα,
@@ -45,10 +48,9 @@ the element loop is one vectorisable pass and τ_k ∝ Σ_e Φ_k(e) dF_z(e). Mea
 24×48 grid at 8 m/s (benchmarks/bench_rotor.py): the default 8×12 is within 0.03 % in T and Q and
 0.3 % in the hub moment.
 
-Cost (CPU, one core): 12.9 µs per 6-rotor ``rotors_step`` call in benchmarks/bench_simulate.py
-(11.8 µs in a bare loop; target x86-64-v3, machine at load 3–9), 34.5 µs with the inflow
-Jacobian. With ``fastmath`` (reassociation, FMA contraction; dropped for bit-identical records,
-issue 18) it was 6.0–7.1 µs. Every element loop reads the tables through
+No ``fastmath`` (reassociation, FMA contraction): records must be bit-identical across
+machines (issue 18; timings in docs/architecture.md "Simulator timings"). Every element loop
+reads the tables through
 contiguous views indexed by range(), which lets numba drop its negative-index wrap-around so LLVM
 vectorises the 96-long loops (``_inflow_field``, ``_load_projection``, the BET pass, the
 Jacobian's azimuth sums; results equal the flat-index loops to round-off, 2e-16 in the loads,
