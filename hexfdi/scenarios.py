@@ -432,6 +432,9 @@ class Composer:
             from hydra import compose as hydra_compose
             from hydra import initialize_config_dir
 
+            from hexfdi.config import register_schemas
+
+            register_schemas()  # hexfdi.config registers them only when Hydra composes
             with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
                 self._bases[groups] = hydra_compose(config_name="config", overrides=list(groups))
         return self._bases[groups]
