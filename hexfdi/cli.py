@@ -23,6 +23,8 @@ STAGES: dict[str, tuple[str, str]] = {
     "monitor": ("hexfdi.monitor.stage:run", "run the online monitor over a record or a stream"),
     "report": ("hexfdi.report.stage:run", "Table 4 and the study's figures"),
     "fidelity": ("hexfdi.report.fidelity:run", "table of the fidelity studies, reports/fidelity/"),
+    "compile": ("hexfdi.sim.jit:run", "compile the simulator's numba kernels into the cache "
+                "(once per install: the first simulation then starts at once)"),
 }
 
 EPILOG = """\

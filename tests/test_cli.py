@@ -222,3 +222,16 @@ def test_cfg_with_a_cached_base_imports_no_hydra_numba_pandas_or_torch(tmp_path)
                                     text=True, timeout=120, check=True) for _ in range(2))
     assert json.loads(first.stdout) == ["hydra"]  # the first composes the base with Hydra
     assert json.loads(second.stdout) == []
+
+
+def test_compile_stage_readies_the_kernels_and_writes_nothing(tmp_path):
+    """``hexfdi compile`` (the install's warm-up, hexfdi/sim/jit.py) simulates without output;
+    with this checkout's numba cache warm it only loads the kernels."""
+    import os
+
+    env = dict(os.environ, HEXFDI_CACHE=str(tmp_path / "cache"))
+    r = subprocess.run([sys.executable, "-m", "hexfdi.cli", "compile"], capture_output=True,
+                       text=True, timeout=600, cwd=tmp_path, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "hexfdi compile: the simulator kernels are ready" in r.stderr.splitlines()[-1]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cache"]  # no record, no results/
