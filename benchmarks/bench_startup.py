@@ -234,7 +234,7 @@ def main() -> None:
         try:
             sides = []
             for checkout, label in ((base, f"base {rev}"), (ROOT, "this checkout")):
-                d = Path(tmp) / label.split()[0]
+                d = Path(tmp) / f"caches-{label.split()[0]}"
                 d.mkdir()
                 sides.append(Side(checkout, d, label))
             measure(sides, args.runs, cold_runs)
