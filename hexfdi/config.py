@@ -17,8 +17,12 @@ pass over the defaults list of the ~34 config nodes (config files and their sche
 hydra's ConfigStore and converting the schemas into it another 0.2–0.3 s. So the schemas are
 registered only when Hydra composes (:func:`register_schemas`), and :func:`compose` runs that
 pass once per set of group selections and keeps its result, in the process and on disk
-(:func:`_base_config`); the value overrides are then applied to a copy with Hydra's own rules,
-which is what Hydra does after that pass too.
+(:func:`_base_config`); the value overrides are then applied to a copy as Hydra applies them
+after that pass, plain ones (numbers, names, paths) without importing hydra at all. What is
+left is importing omegaconf (0.1–0.2 s) and this module: ``hexfdi simulate --cfg …`` took
+0.40 s of CPU (0.58 s wall) against 1.02 s (1.47 s) before, median of 5 fresh processes on the
+shared 2-core machine at load ~8 (benchmarks/bench_startup.py). The first compose of a new set
+of group selections costs what Hydra costs (``--cfg, first`` in that benchmark: 1.3 s of CPU).
 """
 
 from __future__ import annotations
