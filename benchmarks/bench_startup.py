@@ -24,8 +24,8 @@ machine; ``--no-cold`` skips them and measures warm start with each checkout's o
 worktree).
 
 ``--compile-profile``: one cold compile in this checkout with numba's compile events recorded:
-per kernel and argument types, the compile time inclusive and exclusive of the kernels it
-compiled on the way, split into what ``model.pack_model`` (trim, controller design: kernels
+per kernel and argument types, the compile CPU time inclusive and exclusive of the kernels it
+compiled on the way (CPU, not wall: on a shared machine the wall time is mostly waiting), split into what ``model.pack_model`` (trim, controller design: kernels
 called from Python) and ``model.run_pack`` (``run_loop`` and its callees) compiled.
 """
 
@@ -59,11 +59,11 @@ stack, recs, phase = [], [], {"now": "import"}
 
 class Recorder(event.Listener):
     def on_start(self, ev):
-        stack.append([ev.data["dispatcher"], ev.data["args"], time.perf_counter(), 0.0])
+        stack.append([ev.data["dispatcher"], ev.data["args"], time.process_time(), 0.0])
 
     def on_end(self, ev):
         d, args, t, child = stack.pop()
-        dt = time.perf_counter() - t
+        dt = time.process_time() - t
         if stack:
             stack[-1][3] += dt
         recs.append({"phase": phase["now"], "depth": len(stack),
@@ -74,16 +74,17 @@ event.register("numba:compile", Recorder())
 from hexfdi.config import compose, sim_params
 from hexfdi.sim import model
 walls = {"import": time.perf_counter() - T0}
+cpus = {"import": time.process_time()}
 sim = sim_params(compose(["sim.duration=0.2"]))
 for name, f in (("pack_model", lambda: model.pack_model(sim, "profile")),
                 ("run_pack", lambda: model.run_pack(mp))):
     phase["now"] = name
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     out = f()
-    walls[name] = time.perf_counter() - t
+    walls[name], cpus[name] = time.perf_counter() - t, time.process_time() - c
     if name == "pack_model":
         mp = out
-print(json.dumps({"walls": walls, "compiles": recs}))
+print(json.dumps({"walls": walls, "cpus": cpus, "compiles": recs}))
 '''
 
 
@@ -180,9 +181,10 @@ def compile_profile() -> None:
     if out.returncode != 0:
         sys.exit(f"bench_startup: the compile profile failed:\n{out.stderr[-2000:]}")
     data = json.loads(out.stdout.strip().splitlines()[-1])
-    recs, walls = data["compiles"], data["walls"]
+    recs, walls, cpus = data["compiles"], data["walls"], data["cpus"]
     print(f"cold compile profile, this checkout: {wall:.1f} s wall in all; "
-          + ", ".join(f"{k} {v:.1f} s" for k, v in walls.items()))
+          + ", ".join(f"{k} {walls[k]:.1f} s wall ({cpus[k]:.1f} s CPU)" for k in walls)
+          + "\ncompile times below are CPU seconds of the compiling process")
     for ph in ("pack_model", "run_pack"):
         mine = [r for r in recs if r["phase"] == ph]
         own = [r for r in mine if r["kernel"].startswith("hexfdi.")]
@@ -192,7 +194,8 @@ def compile_profile() -> None:
         for r in own:
             by.setdefault(r["kernel"], []).append(r)
         rows = sorted(by.items(), key=lambda kv: -sum(r["exclusive"] for r in kv[1]))
-        print(f"  {'exclusive s':>11s} {'inclusive s':>11s} {'n':>3s} {'sigs':>4s}  kernel")
+        print(f"  {'exclusive':>11s} {'inclusive':>11s} {'n':>3s} {'sigs':>4s}  kernel "
+              "(exclusive: summed over its n compiles; inclusive: the largest one)")
         for name, rs in rows[:25]:
             print(f"  {sum(r['exclusive'] for r in rs):11.2f} "
                   f"{max(r['inclusive'] for r in rs):11.2f} {len(rs):3d} "
