@@ -49,9 +49,10 @@ from typing import Any, NamedTuple
 import numpy as np
 import pandas as pd
 
+from hexfdi import labels
 from hexfdi.config import ConfigError
 
-CLASSES = (0, 1, 2, 6)  # healthy, rotor 1, rotor 2, rotor 6 (architecture.md, Feature table)
+CLASSES = labels.PAPER.classes  # the default class set (hexfdi.labels; architecture.md)
 DEFAULT_CHANNELS = tuple(f"strain_out_{i}" for i in range(1, 7))
 HEALTHY_KINDS = ("healthy", "gust")
 _GRID_TOL = 1e-6  # in samples: how far t*fs may sit from an integer (float32 times, rounding)
@@ -157,14 +158,11 @@ def label_windows(t_end: np.ndarray, window: float, meta: Mapping[str, Any],
                   drop_straddling: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """(label, keep) per window from the scenario metadata (rules in the module docstring)."""
     t_end = np.asarray(t_end, dtype=np.float64)
-    health = str(meta.get("health", ""))
     n = t_end.size
-    if health in HEALTHY_KINDS:
+    rotor = labels.parse_health(meta.get("health", ""), meta.get("rotor"),
+                                f"scenario {meta.get('id')!r}")
+    if rotor == labels.HEALTHY:
         return np.zeros(n, dtype=np.int64), np.ones(n, dtype=bool)
-    if not health.startswith("rotor"):
-        raise ValueError(f"scenario {meta.get('id')!r}: health = {health!r} is not one of "
-                         "healthy|gust|rotor<k>")
-    rotor = int(meta.get("rotor") or health[len("rotor"):])
     onset = float(meta["onset"])
     eps = 1e-9  # float times: a window ending exactly at the onset is pre-fault
     before = t_end <= onset + eps
@@ -272,10 +270,12 @@ def build_training_table(paths: Sequence[str | os.PathLike], features_cfg: Any =
     return table
 
 
-def class_counts(table: pd.DataFrame, balanced_only: bool = False) -> dict[int, int]:
+def class_counts(table: pd.DataFrame, balanced_only: bool = False,
+                 classes: Sequence[int] = CLASSES) -> dict[int, int]:
+    """Windows per class of ``classes`` (the paper's set by default)."""
     sel = table[table["balanced"]] if balanced_only else table
     vc = sel["label"].value_counts()
-    return {int(c): int(vc.get(c, 0)) for c in CLASSES}
+    return {int(c): int(vc.get(c, 0)) for c in classes}
 
 
 def train_record_paths(cfg: Any) -> list[Path]:

@@ -29,13 +29,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hexfdi import labels
 from hexfdi.atomic import atomic_path
-from hexfdi.features import CLASSES, DEFAULT_CHANNELS, FEATURE_COLUMNS, class_counts
+from hexfdi.features import DEFAULT_CHANNELS, FEATURE_COLUMNS, class_counts
 from hexfdi.models import bundle as bundle_mod
 from hexfdi.models import perceptron as pmod
 from hexfdi.models import regression as rmod
-
-CLASS_NAMES = {0: "healthy", 1: "rotor 1", 2: "rotor 2", 6: "rotor 6"}
 
 
 @dataclass
@@ -49,47 +48,47 @@ class TrainOutputs:
     figures: dict[str, Any] = field(default_factory=dict)  # file name -> matplotlib Figure
 
 
-def _check_table(table: pd.DataFrame) -> None:
+def _check_table(table: pd.DataFrame, cs: labels.ClassSet = labels.PAPER) -> None:
     need = ["label", "degradation", *FEATURE_COLUMNS]
     missing = [c for c in need if c not in table.columns]
     if missing:
         raise ValueError(f"feature table lacks columns {missing}")
-    bad = sorted(set(table["label"].unique().tolist()) - set(CLASSES))
-    if bad:
-        raise ValueError(f"feature table: labels {bad} are not among {list(CLASSES)}")
+    cs.check_labels(table["label"].unique().tolist(), "feature table: labels")
 
 
 def train_models(table: pd.DataFrame, cfg: Any, provenance: dict[str, Any] | None = None
                  ) -> TrainOutputs:
     """Everything the stage computes, without I/O (``cfg``: the composed config)."""
-    _check_table(table)
+    cs = labels.from_config(cfg)
+    classes = cs.classes
+    _check_table(table, cs)
     pc, rc = cfg.model.perceptron, cfg.model.regression
     bal = table[table["balanced"]] if "balanced" in table.columns else table
     present = sorted(int(c) for c in bal["label"].unique())
-    if present != list(CLASSES):
-        raise ValueError(f"feature table: the classifier needs every class {list(CLASSES)}, "
+    if present != list(classes):
+        raise ValueError(f"feature table: the classifier needs every class {list(classes)}, "
                          f"found {present}")
     X = bal[list(FEATURE_COLUMNS)].to_numpy(np.float64)
     y = bal["label"].to_numpy(np.int64)
     split = pmod.stratified_split(y, list(pc.split), int(pc.seed))
     result = pmod.train_perceptron(X[split.learn], y[split.learn], X[split.val], y[split.val],
-                                   pc, CLASSES, DEFAULT_CHANNELS)
+                                   pc, classes, DEFAULT_CHANNELS)
     acc = {}
     for name, idx in (("learn", split.learn), ("val", split.val), ("test", split.test)):
         acc[name] = float(np.mean(pmod.predict_labels(result, X[idx]) == y[idx]))
-    cm = pmod.confusion_matrix(y[split.test], pmod.predict_labels(result, X[split.test]), CLASSES)
+    cm = pmod.confusion_matrix(y[split.test], pmod.predict_labels(result, X[split.test]), classes)
 
     fits = rmod.fit_regressions(table, list(rc.rotors), float(rc.alpha), str(rc.interval),
                                 bool(rc.simultaneous))
     b = bundle_mod.Bundle(
-        classes=CLASSES, channels=DEFAULT_CHANNELS, window_s=float(cfg.features.window),
+        classes=classes, channels=DEFAULT_CHANNELS, window_s=float(cfg.features.window),
         stride_s=float(cfg.features.stride), fs=float(cfg.sim.sensors.fs),
         mean=result.scaler.mean.copy(), scale=result.scaler.scale.copy(), weight=result.weight,
         bias=result.bias, regressions={k: rmod.to_bundle(f) for k, f in fits.items()},
         provenance=dict(provenance or {}))
     metrics = {
         "perceptron": {
-            "classes": list(CLASSES), "confusion_test": cm.tolist(),
+            "classes": list(classes), "confusion_test": cm.tolist(),
             "confusion_rows": "true class", "confusion_columns": "predicted class",
             "accuracy_learn": acc["learn"], "accuracy_val": acc["val"],
             "accuracy_test": acc["test"], "n_learn": int(split.learn.size),
@@ -101,9 +100,10 @@ def train_models(table: pd.DataFrame, cfg: Any, provenance: dict[str, Any] | Non
         "regression": {str(k): rmod.summary(f) for k, f in fits.items()},
         "paper": {"r2": {str(k): v for k, v in rmod.PAPER_R2.items()},
                   "rmse_pct": {str(k): v for k, v in rmod.PAPER_RMSE_PCT.items()}},
-        "features": {"n_windows": len(table), "counts": _str_keys(class_counts(table)),
+        "features": {"n_windows": len(table), "counts": _str_keys(class_counts(
+                         table, classes=classes)),
                      "balanced_counts": _str_keys(class_counts(
-                         table, balanced_only="balanced" in table.columns))},
+                         table, balanced_only="balanced" in table.columns, classes=classes))},
         "provenance": dict(provenance or {}),
     }
     out = TrainOutputs(result=result, split=split, fits=fits, bundle=b, metrics=metrics,
@@ -124,7 +124,7 @@ def make_figures(out: TrainOutputs) -> dict[str, Any]:
     fig = Figure(figsize=(4.8, 4.2), layout="constrained")
     ax = fig.add_subplot()
     ax.imshow(cm, cmap="Blues")
-    names = [CLASS_NAMES[c] for c in CLASSES]
+    names = [labels.class_name(c) for c in out.bundle.classes]
     ax.set_xticks(range(len(names)), names)
     ax.set_yticks(range(len(names)), names)
     ax.set_xlabel("predicted")
@@ -236,7 +236,8 @@ def run(cfg: Any) -> int:
     p = out.metrics["perceptron"]
     print(f"hexfdi train: test accuracy {100 * p['accuracy_test']:.2f} % on {p['n_test']} "
           f"windows (epochs {p['epochs']}, best {p['best_epoch']})")
-    print("  confusion (rows true, columns predicted; healthy, rotor 1, rotor 2, rotor 6):")
+    print("  confusion (rows true, columns predicted; "
+          + ", ".join(labels.class_name(c) for c in out.bundle.classes) + "):")
     for row in p["confusion_test"]:
         print("   " + " ".join(f"{v:6d}" for v in row))
     for k, s in out.metrics["regression"].items():

@@ -35,10 +35,11 @@ from typing import Any
 import numpy as np
 import torch
 
+from hexfdi import labels
 from hexfdi.atomic import atomic_path
 from hexfdi.config import ConfigError
 
-CLASSES = (0, 1, 2, 6)
+CLASSES = labels.PAPER.classes  # default class set (hexfdi.labels)
 LBFGS_INNER = 20
 MIN_REL_IMPROVEMENT = 1e-9
 

@@ -170,7 +170,10 @@ def decide_means(packed: Packed, means: Any, ok: Any = None, check: bool = False
 
 
 def prob_columns(classes: Sequence[int]) -> list[str]:
-    return ["p_healthy" if k == 0 else f"p_rotor{k}" for k in classes]
+    """Probability column names of ``classes`` (hexfdi.labels.prob_column)."""
+    from hexfdi.labels import prob_column
+
+    return [prob_column(k) for k in classes]
 
 
 def decisions_frame(t: np.ndarray, out: np.ndarray, bits: np.ndarray,

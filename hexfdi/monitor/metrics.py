@@ -79,14 +79,9 @@ META_KEYS = ("phase", "health", "rotor", "degradation", "onset", "speed", "weigh
 
 def fault_rotor(meta: Mapping[str, Any]) -> int:
     """0 for a healthy or gust record, else the faulty rotor number (from ``rotor``/``health``)."""
-    health = str(meta.get("health", ""))
-    if health in HEALTHY_KINDS:
-        return 0
-    if not health.startswith("rotor"):
-        raise ValueError(f"scenario {meta.get('id')!r}: health = {health!r} is not one of "
-                         "healthy|gust|rotor<k>")
-    rotor = meta.get("rotor")
-    return int(rotor) if rotor not in (None, "", 0) else int(health[len("rotor"):])
+    from hexfdi.labels import parse_health
+
+    return parse_health(meta.get("health", ""), meta.get("rotor"), f"scenario {meta.get('id')!r}")
 
 
 def _check(decisions: pd.DataFrame) -> None:

@@ -140,7 +140,9 @@ def write_decisions(path: str | os.PathLike, decisions: pd.DataFrame,
     tbl = tbl.cast(tbl.schema.set(i_flag, pa.field("flag", pa.string())))
     meta = dict(tbl.schema.metadata or {})  # keep the pandas key
     meta[KEY_SCENARIO.encode()] = _dumps(dict(scenario))
-    meta[KEY_UNITS.encode()] = _dumps(UNITS)
+    units = {k: v for k, v in UNITS.items() if not k.startswith("p_") or k in df.columns}
+    units.update({c: "1" for c in df.columns if str(c).startswith("p_")})  # any class set
+    meta[KEY_UNITS.encode()] = _dumps(units)
     meta[KEY_MONITOR.encode()] = _dumps(dict(extra or {}))
     atomic_write_table(path, tbl.replace_schema_metadata(meta))
 
@@ -190,11 +192,13 @@ def plot_decisions(path: str | os.PathLike, decisions: pd.DataFrame,
     t = decisions["t"].to_numpy(np.float64)
     label = decisions["label"].to_numpy(np.int64)
     flag = decisions["flag"].astype(str).to_numpy()
-    P = {0: "p_healthy", 1: "p_rotor1", 2: "p_rotor2", 6: "p_rotor6"}
-    for k, (marker, color, name) in CLASS_STYLE.items():
+    from hexfdi.labels import class_name, prob_column
+
+    for k in sorted(set(label[label >= 0].tolist()) | set(CLASS_STYLE)):
+        marker, color, name = CLASS_STYLE.get(k, ("s", f"C{k % 10}", class_name(k)))
         sel = (label == k) & (flag == "")
-        if sel.any():
-            ax_c.plot(t[sel], decisions[P[k]].to_numpy()[sel], marker, color=color, ms=5,
+        if sel.any() and prob_column(k) in decisions.columns:
+            ax_c.plot(t[sel], decisions[prob_column(k)].to_numpy()[sel], marker, color=color, ms=5,
                       ls="none", label=name)
             if k:
                 d = decisions["d_hat"].to_numpy()[sel]
@@ -260,9 +264,11 @@ def _json_line(d: Any, classes: tuple[int, ...]) -> str:
     def num(v: float) -> float | None:
         return None if not math.isfinite(v) else v
 
+    from hexfdi.labels import prob_column
+
     row: dict[str, Any] = {"t": round(d.t, 9), "label": d.label}
     for k, p in zip(classes, d.p, strict=True):
-        row["p_healthy" if k == 0 else f"p_rotor{k}"] = num(p)
+        row[prob_column(k)] = num(p)
     row.update(d_hat=num(d.d_hat), d_low=num(d.d_low), d_high=num(d.d_high), flag=d.flag)
     return json.dumps(row)
 

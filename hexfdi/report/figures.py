@@ -25,18 +25,20 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from hexfdi import labels  # noqa: E402
+
 MICRO = 1e6  # strain -> µε
 PCT = 100.0  # fraction -> %
 STRAIN_COLUMNS = tuple(f"strain_out_{i}" for i in range(1, 7))
-CLASSES = (0, 1, 2, 6)
-CLASS_NAMES = {0: "healthy", 1: "rotor 1", 2: "rotor 2", 6: "rotor 6"}
+CLASSES = labels.PAPER.classes  # the default class set (hexfdi.labels)
+CLASS_NAMES = {k: labels.class_name(k) for k in labels.every_rotor(6).classes}
 CLASS_STYLE = {  # paper §IV.A: + green healthy, * / o / x for rotor 1 / 2 / 6
     0: ("+", "tab:green"),
     1: ("*", "tab:red"),
     2: ("o", "tab:blue"),
     6: ("x", "darkviolet"),
 }
-PROB_COLUMNS = {0: "p_healthy", 1: "p_rotor1", 2: "p_rotor2", 6: "p_rotor6"}
+PROB_COLUMNS = {k: labels.prob_column(k) for k in labels.every_rotor(6).classes}
 BOOM_COLORS = tuple(f"C{i}" for i in range(6))
 DETECTION_LIMIT_S = 0.3  # paper §IV.B: "the maximum time to detect a fault is 0.3 s"
 

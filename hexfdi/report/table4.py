@@ -121,7 +121,8 @@ def score(records: Iterable[tuple[pd.DataFrame, Mapping[str, Any], str]]) -> Sco
     for decisions, meta, key in records:
         a = metrics.annotate(decisions, meta)
         a["set"] = key
-        for c in ("d_hat", "d_low", "d_high", *PROB_COLUMNS):
+        probs = [c for c in decisions.columns if str(c).startswith("p_")]  # hexfdi.labels
+        for c in ("d_hat", "d_low", "d_high", *probs):
             if c in decisions.columns:
                 a[c] = decisions[c].to_numpy(np.float64)
         parts.append(a)
@@ -186,10 +187,10 @@ def set_key(row: Mapping[str, Any], train: set[tuple[float, float]] = frozenset(
     suffix = "" if turb == "severe" else f"/{turb}"  # gusts and faults fly in severe turbulence
     if health == "gust":
         return f"gust{float(row['gust_magnitude']):g}/{states}{suffix}"
-    if health.startswith("rotor"):
-        return f"{health}/{states}{suffix}"
-    raise ValueError(f"scenario {row.get('id')!r}: health = {health!r} is not one of "
-                     "healthy|gust|rotor<k>")
+    from hexfdi.labels import health_string, parse_health
+
+    k = parse_health(health, where=f"scenario {row.get('id')!r}")
+    return f"{health_string(k)}/{states}{suffix}"
 
 
 def set_table(key: str) -> str:
