@@ -1,4 +1,5 @@
-# Perceptron (6 -> 4 softmax) and per-rotor Scheffé regressions (mission.md §3).
+# Alias of model=paper (conf/model/paper.yaml), kept so that existing `model=default`
+# overrides and the default study compose exactly as before.
 defaults:
-  - base_model
+  - paper
   - _self_

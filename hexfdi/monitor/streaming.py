@@ -246,6 +246,12 @@ class OnlineMonitor:
         self._nan_p = (math.nan,) * len(self.classes)
         self._lim = plausibility.limits() if limits is None else np.asarray(limits, np.float64)
 
+    @property
+    def last_means(self) -> np.ndarray:
+        """Window means (c,) of the latest decision that was computed (not withheld): what a
+        pluggable diagnoser (hexfdi.diagnosers) decides on after this monitor's windowing."""
+        return self._means.copy()
+
     def push(self, t: float, strains: Any) -> Decision | None:
         """Feed one sample; returns the decision due at this sample, if any."""
         if self.resampler is not None:

@@ -1,0 +1,8 @@
+# One-hidden-layer torch MLP, width and weight decay chosen on the validation scenarios
+# (hexfdi/diagnosers/mlp.py).
+# Read by hexfdi.diagnosers.method_config (python -m hexfdi.report.diagnosers). Selecting it as
+# `model=<name>` in a stage needs ModelConfig.name/params in hexfdi/config.py (reports/diagnosers).
+name: mlp
+params:
+  hidden: [8, 16, 32]
+  weight_decay: [0.0001, 0.001]
