@@ -529,7 +529,7 @@ LEFT_OUT = """## How to use, and what is left out
 
 - **Interface.** A diagnoser is classifier -> rule -> quantifier on the window means
   (`hexfdi/diagnosers/base.py`); a method is one module in `hexfdi/diagnosers/` plus
-  `conf/model/<name>.yaml`, registered in `hexfdi.diagnosers.REGISTRY`. Batch
+  `conf/diagnosers/<name>.yaml`, registered in `hexfdi.diagnosers.REGISTRY`. Batch
   (`hexfdi.diagnosers.stream.decide_record`) and streaming (`DiagnoserMonitor`) call the same
   per-window step on the monitor's own windows and checks, so they agree bit for bit
   (`tests/diagnosers/test_contract.py`). `model=paper` (`conf/model/paper.yaml`; `default.yaml`
@@ -539,7 +539,7 @@ LEFT_OUT = """## How to use, and what is left out
   in `hexfdi/config.py`, which this change could not edit: `ModelConfig.name: str = "paper"` and
   `ModelConfig.params: dict[str, Any] = {}`. Until then `model=<name>` other than paper/default
   stops with exit 2 (`model.name` is not a key of the schema) and the methods run through this
-  report, which reads `conf/model/<name>.yaml` itself (`hexfdi.diagnosers.method_config`).
+  report, which reads `conf/diagnosers/<name>.yaml` itself (`hexfdi.diagnosers.method_config`).
 - **Left out: local + remote fusion.** The records do carry IMU (`acc_*`, `gyro_*`) and boom-tip
   accelerometer channels, so it needs no new simulation, but the monitor's input contract and
   plausibility checks (`hexfdi/monitor/contract.py`, `plausibility.py`) are strain-only (an

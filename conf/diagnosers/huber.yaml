@@ -1,6 +1,6 @@
 # Huber polynomial with residual-quantile intervals (hexfdi/diagnosers/quantifiers.py).
 # Read by hexfdi.diagnosers.method_config (python -m hexfdi.report.diagnosers). Selecting it as
-# `model=<name>` in a stage needs ModelConfig.name/params in hexfdi/config.py (reports/diagnosers).
+# `model=<name>` in a stage needs stage dispatch (not yet: the stages run the paper's method).
 name: huber
 params:
   degrees: [1, 2, 3]
