@@ -71,10 +71,11 @@ def load_path(path: str | os.PathLike) -> Any:
 
 
 def method_config(name: str, conf_dir: str | os.PathLike = CONF_DIR) -> dict[str, Any]:
-    """The method's config file as a plain dict (``params`` default {}): conf/diagnosers/<name>.yaml,
-    or for the paper's method the Hydra option conf/diagnosers/<name>.yaml. The other methods are not
-    Hydra ``model`` options yet: the train and monitor stages run the paper's method only, so a
-    ``model=<name>`` that composed would silently train the paper's model under another name."""
+    """The method's config file as a plain dict (``params`` default {}):
+    conf/diagnosers/<name>.yaml, or for the paper's method its Hydra option conf/model/paper.yaml.
+    The other methods are not Hydra ``model`` options yet: the train and monitor stages run the
+    paper's method only, so a ``model=<name>`` that composed would silently train the paper's
+    model under another name."""
     from omegaconf import OmegaConf
 
     get(name)
