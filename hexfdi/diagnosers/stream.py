@@ -35,7 +35,7 @@ import pandas as pd
 
 from hexfdi.monitor import plausibility, quality
 from hexfdi.monitor.batch import REG_COLS, Packed, decisions_frame
-from hexfdi.monitor.streaming import Decision, OnlineMonitor
+from hexfdi.monitor.streaming import Decision, OnlineMonitor, decisions_to_frame
 
 
 def carrier(channels: Sequence[str], fs: float, window_s: float, stride_s: float) -> Packed:
@@ -151,13 +151,4 @@ class DiagnoserMonitor:
         return out
 
     def frame(self, decisions: Sequence[Decision]) -> pd.DataFrame:
-        K = len(self.classes)
-        rows = np.empty((len(decisions), K + 4))
-        for i, d in enumerate(decisions):
-            rows[i, 0] = d.label
-            rows[i, 1:K + 1] = d.p
-            rows[i, K + 1:] = (d.d_hat, d.d_low, d.d_high)
-        df = decisions_frame(np.array([d.t for d in decisions], dtype=np.float64), rows,
-                             np.zeros(len(decisions), dtype=np.int64), self.classes)
-        df["flag"] = pd.array([d.flag for d in decisions], dtype="str")
-        return df
+        return decisions_to_frame(decisions, self.classes)

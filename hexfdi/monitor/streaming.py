@@ -306,14 +306,19 @@ class OnlineMonitor:
 
     def frame(self, decisions: Sequence[Decision]) -> pd.DataFrame:
         """The decision columns of a list of decisions."""
-        K = len(self.classes)
-        rows = np.empty((len(decisions), K + 4))
-        bits_flags = [d.flag for d in decisions]
-        for i, d in enumerate(decisions):
-            rows[i, 0] = d.label
-            rows[i, 1:K + 1] = d.p
-            rows[i, K + 1:] = (d.d_hat, d.d_low, d.d_high)
-        df = decisions_frame(np.array([d.t for d in decisions], dtype=np.float64), rows,
-                             np.zeros(len(decisions), dtype=np.int64), self.classes)
-        df["flag"] = pd.array(bits_flags, dtype="str")
-        return df
+        return decisions_to_frame(decisions, self.classes)
+
+
+def decisions_to_frame(decisions: Sequence[Decision], classes: Sequence[int]) -> pd.DataFrame:
+    """The decision columns (batch.decisions_frame) of a list of streaming decisions, with each
+    decision's flag text; shared by every streaming monitor (hexfdi.diagnosers.stream too)."""
+    K = len(classes)
+    rows = np.empty((len(decisions), K + 4))
+    for i, d in enumerate(decisions):
+        rows[i, 0] = d.label
+        rows[i, 1:K + 1] = d.p
+        rows[i, K + 1:] = (d.d_hat, d.d_low, d.d_high)
+    df = decisions_frame(np.array([d.t for d in decisions], dtype=np.float64), rows,
+                         np.zeros(len(decisions), dtype=np.int64), classes)
+    df["flag"] = pd.array([d.flag for d in decisions], dtype="str")
+    return df
