@@ -127,9 +127,10 @@ class BoomConfig:
     tip_rotary_inertia: float = 0.0  # kg m²
     damping_ratio: float = 0.02  # modal ζ
     coupling: str = "two_way"  # two_way | one_way
-    # all: every rotor load (thrust, in-plane forces, hub moments) bends the boom; thrust: the
-    # thrust alone (the others still act on the rigid body), the fidelity study's H5
-    tip_loads: str = "all"  # all | thrust
+    # thrust: the rotor thrust alone bends the boom (the paper reads every strain change as a thrust
+    # change; conf/fidelity/decisions.md H5); all: every rotor load (thrust, in-plane forces, hub
+    # moments). The in-plane forces and hub moments act on the rigid body either way.
+    tip_loads: str = "thrust"  # thrust | all
 
 
 @dataclass

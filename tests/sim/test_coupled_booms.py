@@ -107,10 +107,25 @@ def hover_untared():
 
 
 @pytest.fixture(scope="module")
-def forward():
-    """Healthy calm-air level flight at the paper's Fig. 5 states (4, 8) m/s × (2, 4) kg."""
+def forward_all():
+    """Healthy calm-air level flight at the paper's Fig. 5 states (4, 8) m/s × (2, 4) kg, the
+    booms loaded by every hub load (sim.boom.tip_loads = all)."""
+    return {(V, w): run(f"sim.flight.weight={w}", f"sim.flight.speed={V}", "sim.duration=4",
+                        "sim.boom.tip_loads=all")
+            for V in (4.0, 8.0) for w in (2.0, 4.0)}
+
+
+@pytest.fixture(scope="module")
+def forward_thrust():
+    """The same flights, the booms loaded by the thrust alone (the default, tip_loads = thrust)."""
     return {(V, w): run(f"sim.flight.weight={w}", f"sim.flight.speed={V}", "sim.duration=4")
             for V in (4.0, 8.0) for w in (2.0, 4.0)}
+
+
+@pytest.fixture(params=["all", "thrust"])
+def forward(request, forward_all, forward_thrust):
+    """Both boom loadings; the tests that need one of them take its fixture."""
+    return forward_all if request.param == "all" else forward_thrust
 
 
 # ------------------------------------------------------------------------------------------------
@@ -166,9 +181,13 @@ def test_forward_flight_mean_level_is_set_by_the_weight(forward):
             assert mean == pytest.approx(tared_strain(w * G / 6), rel=0.02)
 
 
-def test_forward_flight_spread_between_booms_grows_with_speed(forward):
+def test_forward_flight_spread_between_booms_grows_with_speed_when_hub_moments_bend_them(
+        forward_all):
+    """The skewed wake's hub moments grow with speed; with them on the booms the spread of the
+    six strains grows by more than 30 % from 4 to 8 m/s (the thrust alone: see the statics test
+    below, which pins both loadings)."""
     for w in (2.0, 4.0):
-        spread = {V: np.ptp(forward[(V, w)][STRAIN].mean().to_numpy()) for V in (4.0, 8.0)}
+        spread = {V: np.ptp(forward_all[(V, w)][STRAIN].mean().to_numpy()) for V in (4.0, 8.0)}
         assert spread[8.0] > 1.3 * spread[4.0] > 0.0
 
 
@@ -181,8 +200,11 @@ def test_forward_flight_rear_booms_strain_more_when_the_trim_runs_rear_rotors_fa
         assert eps[rear].mean() < eps[front].mean(), (V, w)
 
 
-def test_forward_flight_strain_is_cantilever_statics_of_the_trim_rotor_loads(forward):
-    """Each boom: thrust, hub moment and weight of the quasi-steady trim, through exact statics.
+@pytest.mark.parametrize("tip_loads", ["all", "thrust"])
+def test_forward_flight_strain_is_cantilever_statics_of_the_trim_rotor_loads(
+        tip_loads, forward_all, forward_thrust):
+    """Each boom: thrust, hub moment (tip_loads = all; none with thrust) and weight of the
+    quasi-steady trim, through exact statics.
 
     The trim comes from the steady-inflow solver (hexfdi.sim.trim), not from the time loop; the
     hub moments (skewed wake) are what makes booms 3 and 5 differ although T_3 = T_5.
@@ -190,12 +212,14 @@ def test_forward_flight_strain_is_cantilever_statics_of_the_trim_rotor_loads(for
     from hexfdi.sim.model import QuasiSteadyVehicle
     from hexfdi.sim.trim import solve_trim
 
-    for (V, w), df in forward.items():
+    flights = forward_all if tip_loads == "all" else forward_thrust
+    for (V, w), df in flights.items():
         sim = sim_params(compose([f"sim.flight.weight={w}", f"sim.flight.speed={V}"]))
         trim = solve_trim(QuasiSteadyVehicle(sim, w), V)
         loads = trim.loads.rotor_loads
         f_z = -G * math.cos(trim.phi) * math.cos(trim.theta)
-        ref = tared_strain(loads[:, 6], tip_moment_w(loads), f_z)
+        m_w = tip_moment_w(loads) if tip_loads == "all" else 0.0
+        ref = tared_strain(loads[:, 6], m_w, f_z)
         eps = df[STRAIN].mean().to_numpy()
         assert np.allclose(df[THRUST].mean().to_numpy(), loads[:, 6], rtol=1e-4), (V, w)
         assert np.allclose(eps, ref, atol=0.05 * UE), (V, w, eps / UE, ref / UE)

@@ -152,10 +152,11 @@ def test_side_gust_rolls_the_vehicle_into_the_wind_by_the_trim_tilt_of_the_airsp
     assert np.abs(side_gust["v"]).max() < 1.0  # lateral speed held
 
 
-@pytest.mark.parametrize("case", ["head_on", "side_gust"])
+@pytest.mark.parametrize("case", ["tail_gust", "side_gust"])
 def test_gust_shifts_the_mean_strains_only_while_it_lasts(case, request):
     """Paper Fig. 6: a clear change of the window means during the steady gust (4–6 s), back to
-    the pre-gust level after it (contrary to a fault, which stays)."""
+    the pre-gust level after it (contrary to a fault, which stays). (A head-on gust at this
+    state changes the collective only, −0.5 µε on every boom with thrust-only booms.)"""
     df = request.getfixturevalue(case)
     t_end = df.t.iloc[-1]
     pre = window(df, 1.0, 2.0)[STRAIN].mean().to_numpy()
@@ -164,6 +165,23 @@ def test_gust_shifts_the_mean_strains_only_while_it_lasts(case, request):
     shift = np.abs(hold - pre).max()
     assert shift > 2.0 * UE  # ≫ the 0.5 µε gauge noise
     assert np.abs(after - pre).max() < 0.15 * shift
+
+
+def test_fig11b_gust_changes_each_boom_strain_as_its_rotor_speed_changes(tail_gust):
+    """Paper Appendix B on Fig. 15's gust: "the speed of rotor 1 increases, and that of rotor 4
+    decreases, indicated by the change in the mean value of strain evident in Fig. 11b". With the
+    thrust alone on the booms (the default, conf/fidelity/decisions.md H5) every boom's strain
+    change has the sign of −Δω (more thrust, more negative strain) and the extremes are booms 1
+    and 4. Measured (this fixture, 5.5 m/s, 3 kg, µε): −7.22, −3.54, +3.83, +7.53, +3.83, −3.54
+    for Δω = +42, +23, −14, −33, −14, +23 rad/s; with every hub load on the booms (tip_loads =
+    all) −3.22, −4.42, +4.71, +3.46, −1.10, +1.35: boom 2, not 1, would show the largest rise."""
+    pre, hold = window(tail_gust, 1.0, 2.0), window(tail_gust, 4.0, 6.0)
+    d_eps = (hold[STRAIN].mean() - pre[STRAIN].mean()).to_numpy()
+    d_om = (hold[OMEGA].mean() - pre[OMEGA].mean()).to_numpy()
+    assert d_om[0] > 10.0 and d_om[3] < -10.0  # rotor 1 faster, rotor 4 slower
+    assert np.all(np.sign(d_eps) == -np.sign(d_om))
+    assert int(np.argmin(d_eps)) == 0 and int(np.argmax(d_eps)) == 3
+    assert np.abs(d_eps).max() > 2.0 * UE
 
 
 # ------------------------------------------------------------------------------------------------
@@ -320,13 +338,14 @@ def test_post_fault_boom1_strain_is_monotone_in_the_degradation(rotor1_faults):
 
 
 def test_post_fault_strains_are_cantilever_statics_of_the_faulted_trim_loads(rotor1_faults):
-    """The settled fault levels the regression learns from: boom statics (tip thrust, hub moment,
-    own weight; physics-reference §3.4) of the faulted trim's rotor loads, minus the tare."""
+    """The settled fault levels the regression learns from: boom statics (tip thrust and own
+    weight; physics-reference §3.4) of the faulted trim's rotor loads, minus the tare. The booms
+    carry the thrust alone (sim.boom.tip_loads = thrust, the default); the hub moments' share
+    of the strain is pinned in tests/sim/test_fidelity.py (H5)."""
     from hexfdi.sim.boom import BoomParams
 
     bp = BoomParams()
     kappa = bp.outer / 2.0 / bp.EI
-    beta = np.arange(6) * np.pi / 3.0
 
     def ritz_strain(thrust, m_tip, f_z):
         # exact root moment; the Ritz (ξ², ξ³) basis takes 5/12 instead of 1/2 of the uniform
@@ -340,8 +359,7 @@ def test_post_fault_strains_are_cantilever_statics_of_the_faulted_trim_loads(rot
         ft, _ = faulted_trim(3.0, 6.0, 1, d)
         ld = ft.loads.rotor_loads
         f_z = -G * math.cos(ft.phi) * math.cos(ft.theta)
-        m_tip = -(-np.sin(beta) * ld[:, 3] + np.cos(beta) * ld[:, 4])
-        ref = ritz_strain(ld[:, 6], m_tip, f_z) - tare
+        ref = ritz_strain(ld[:, 6], 0.0, f_z) - tare
         eps = window(rotor1_faults[d], 8.0, 9.0)[STRAIN].mean().to_numpy()
         assert np.allclose(eps, ref, atol=0.3 * UE), (d, eps / UE, ref / UE)
 

@@ -296,7 +296,7 @@ def test_thrust_only_booms_lose_exactly_the_hub_moment_strain_of_cantilever_stat
     +1.87, −3.94."""
     over = ["sim.duration=4", "sim/turbulence=none", "sim.flight.speed=6", "sim.flight.weight=3",
             "sim.sensors.strain_bias=0"]
-    full = _win(_sim(*over), 3.0, 4.0)
+    full = _win(_sim(*over, "sim.boom.tip_loads=all"), 3.0, 4.0)
     thrust = _win(_sim(*over, "sim.boom.tip_loads=thrust"), 3.0, 4.0)
     d_out = np.array([full[f"strain_out_{i}"].mean() - thrust[f"strain_out_{i}"].mean()
                       for i in range(1, 7)])
@@ -313,8 +313,9 @@ def test_thrust_only_booms_keep_the_rigid_body_motion():
     """tip_loads acts on the booms only: the trajectory is unchanged to the slight two-way
     coupling (the boom deflection's hub reaction, < 3e-3 of the thrust)."""
     over = ["sim.duration=3", "sim/turbulence=severe"]
-    a = _sim(*over)
+    a = _sim(*over, "sim.boom.tip_loads=all")
     b = _sim(*over, "sim.boom.tip_loads=thrust")
+    assert np.abs(a["strain_out_1"] - b["strain_out_1"]).max() > 0.1e-6  # two different runs
     for c in ("u", "w", "theta", "phi", "Z"):
         assert np.abs(a[c] - b[c]).max() < 0.01 * max(np.abs(a[c]).max(), 1.0), c
 

@@ -150,7 +150,7 @@ def test_adopt_records_moves_a_studys_own_records_into_the_store(tmp_path):
            str(tmp_path), "-j1", "adopt_records", "--config", *BASE, "study=old"]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
-    assert f"adopted {len(grid) - 1} record(s) of study 'old'" in res.stderr
+    assert f"moved {len(grid) - 1} own record(s)" in res.stderr
     assert f"1 made by another config or code left to rebuild (e.g. {stale})" in res.stderr
     sim = tmp_path / "results/old/sim"
     assert not (sim / f"{stale}.parquet").is_symlink()
@@ -161,3 +161,51 @@ def test_adopt_records_moves_a_studys_own_records_into_the_store(tmp_path):
     # only the batch holding the stale record is simulated again (batches rerun whole)
     js = jobs(dry(tmp_path, "study=old"))
     assert [r for r in js if family(r) == "simulate"] == ["simulate_b00_000"]
+
+
+def test_adopt_from_hard_links_another_studys_records_of_an_equal_config(tmp_path):
+    """A variant's override that became the default: the variant's records (other spelling,
+    other keys) are taken for the new study after their config hash is checked, as hard links
+    (the same bytes, no copy), and only the batch of the stale record is left to simulate."""
+    from hexfdi.config import config_hash
+    from hexfdi.scenarios import Composer, record_key
+
+    grid = expand_grid(compose(["grid=smoke"]).grid)
+    donor = ["study=v", "grid=smoke", "sim.on_divergence=truncate", "sim.boom.tip_loads=thrust"]
+    mine = ["study=new", "grid=smoke", "sim.on_divergence=truncate"]
+    composer = Composer()
+    stale = grid[0].id
+    for s in grid:
+        h = config_hash(composer([*s.overrides(), *donor]), "sim")
+        assert h == config_hash(composer([*s.overrides(), *mine]), "sim")  # equal configs
+        key = record_key(s, config_hash(composer([*s.overrides(), *donor[:3]]), "sim"),
+                         donor)
+        store = tmp_path / f"results/sims/{key}.parquet"
+        _old_record(store, "0" * 16 if s.id == stale else h)
+        link = tmp_path / f"results/v/sim/{s.id}.parquet"
+        link.parent.mkdir(parents=True, exist_ok=True)
+        link.symlink_to(os.path.relpath(store, link.parent))
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "--directory",
+           str(tmp_path), "-j1", "adopt_records", "--config", *BASE, "study=new",
+           "adopt_from=v"]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert f"adopted {len(grid) - 1} of study 'v'" in res.stderr
+    assert f"1 made by another config or code left to rebuild (e.g. {stale})" in res.stderr
+    for s in grid[1:]:
+        link = tmp_path / f"results/new/sim/{s.id}.parquet"
+        assert link.is_symlink() and link.resolve().parent == (tmp_path / "results/sims")
+        assert os.path.samefile(link, tmp_path / f"results/v/sim/{s.id}.parquet")
+        assert link.resolve() != (tmp_path / f"results/v/sim/{s.id}.parquet").resolve()
+    assert not (tmp_path / f"results/new/sim/{stale}.parquet").exists()
+    js = jobs(dry(tmp_path, "study=new"))
+    assert [r for r in js if family(r) == "simulate"] == ["simulate_b00_000"]
+
+
+def test_adopt_from_must_be_a_plain_study_name(tmp_path):
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "--directory",
+           str(tmp_path), "-n", "-j1", "adopt_records", "--config", *BASE, "adopt_from=../x"]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert res.returncode != 0
+    assert "--config adopt_from = '../x' is not a plain name" in res.stdout + res.stderr
+    assert not (tmp_path / "results").exists()

@@ -43,6 +43,8 @@ DEFAULTS = {
     # and sbatch takes the default partition); the profile stays free of placeholders
     "slurm_account": "",
     "slurm_partition": "",
+    # rule adopt_records only: take the equal-config records of this other study (its docstring)
+    "adopt_from": "",
 }
 for _k, _v in DEFAULTS.items():
     config.setdefault(_k, _v)
@@ -59,7 +61,9 @@ if not isinstance(config["overrides"], list) or not all(
                      "e.g. --config 'overrides=[sim.gust.magnitude=10]'")
 from hexfdi.names import check_name  # noqa: E402  (the one name rule of CLI and workflow)
 
-for _k in ("study", "grid"):
+for _k in ("study", "grid", "adopt_from"):
+    if _k == "adopt_from" and config[_k] == "":
+        continue
     try:
         check_name(f"--config {_k}", config[_k])
     except ConfigError as _e:
@@ -142,42 +146,66 @@ def store_path(s):
 
 
 def adopt_records():
-    """Move a study's records made before the shared store (regular files in its sim/) into
-    the store, instead of simulating them again, and link them back (rule adopt_records).
+    """Put records already made into the store instead of simulating them again (rule
+    adopt_records).
 
-    A record is adopted only if its metadata config_hash equals the hash of its scenario's
-    config composed now (its own overrides, then the study's): a record of other code or conf
-    stays where it is, and the next run rebuilds it. The link keeps the record's date and its
-    Snakemake metadata (written by the old simulate rule) is dropped, so nothing downstream
-    reruns for the move. Composing every scenario costs ~0.1 s each (65 s for Table 1 here).
+    Two sources, each record checked before it is taken:
+    - this study's own records made before the shared store (regular files in its sim/): moved
+      into the store and linked back;
+    - with ``--config adopt_from=<study>``, the records of another study whose scenario config
+      is equal under another spelling (e.g. a variant's override that became the default; the
+      store key hashes the override strings, hexfdi.scenarios.record_key): each missing store
+      record is hard-linked from the other study's record of the same scenario, and this
+      study's link is made.
+    A record is taken only if its metadata config_hash equals the hash of its scenario's config
+    composed now (its own overrides, then this study's): a record of other code or conf stays
+    where it is, and the next run rebuilds it. A moved record keeps its date and drops its
+    Snakemake metadata (written by the old simulate rule), so nothing downstream reruns for
+    the move; an adopted record is new to this study, so what follows it reruns. Composing
+    every scenario costs ~0.1 s each (65 s for Table 1 here).
     """
     import base64
     import os
 
     from hexfdi.io import read_scenario_meta
 
-    moved, stale = 0, []
+    donor = config.get("adopt_from")
+    moved, adopted, stale = 0, 0, []
     for s in SCENARIOS:
         link, store = Path(sim_path(s)), Path(store_path(s))
-        if link.is_symlink() or not link.is_file() or store.exists():
+        if store.exists():
+            continue
+        own = link.is_file() and not link.is_symlink()
+        src = link if own else Path(f"{P.results}/{donor}/sim/{s.id}.parquet") if donor else None
+        if src is None or not src.is_file():
             continue
         want = config_hash(_COMPOSER([*s.overrides(), *STUDY_OVERRIDES]), "sim")
         try:
-            got = read_scenario_meta(link).get("config_hash")
+            got = read_scenario_meta(src).get("config_hash")
         except (OSError, ValueError):
             got = None
         if got != want:
             stale.append(s.id)
             continue
-        st = link.stat()
         store.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(link, store)
-        link_records([str(store)], [str(link)])
-        os.utime(link, ns=(st.st_atime_ns, st.st_mtime_ns), follow_symlinks=False)
-        rec = Path(".snakemake/metadata") / base64.urlsafe_b64encode(str(link).encode()).decode()
-        rec.unlink(missing_ok=True)
-        moved += 1
-    print(f"hexfdi: adopted {moved} record(s) of study '{STUDY}' into {SIM_STORE}/"
+        if own:
+            st = link.stat()
+            os.replace(link, store)
+            link_records([str(store)], [str(link)])
+            os.utime(link, ns=(st.st_atime_ns, st.st_mtime_ns), follow_symlinks=False)
+            rec = Path(".snakemake/metadata") / base64.urlsafe_b64encode(
+                str(link).encode()).decode()
+            rec.unlink(missing_ok=True)
+            moved += 1
+        else:
+            tmp = store.with_name(f".{store.name}.adopt")
+            tmp.unlink(missing_ok=True)
+            os.link(src.resolve(), tmp)  # the same bytes, no copy; atomic rename below
+            tmp.replace(store)
+            link_records([str(store)], [str(link)])
+            adopted += 1
+    print(f"hexfdi: study '{STUDY}': moved {moved} own record(s) into {SIM_STORE}/"
+          + (f", adopted {adopted} of study '{donor}'" if donor else "")
           + (f"; {len(stale)} made by another config or code left to rebuild "
              f"(e.g. {stale[0]})" if stale else ""), file=sys.stderr)
 
