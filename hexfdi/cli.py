@@ -21,7 +21,7 @@ STAGES: dict[str, tuple[str, str]] = {
     "features": ("hexfdi.features:run", "build the training feature table from simulated records"),
     "train": ("hexfdi.train:run", "train the perceptron and the Scheffé regressions (MLflow)"),
     "monitor": ("hexfdi.monitor.stage:run", "run the online monitor over a record or a stream"),
-    "report": ("hexfdi.report.stage:run", "Table 4 and the study's figures"),
+    "report": ("hexfdi.stages.report:run", "Table 4 and the study's figures"),
     "fidelity": ("hexfdi.report.fidelity:run", "table of the fidelity studies, reports/fidelity/"),
     "compile": ("hexfdi.sim.jit:run", "compile the simulator's numba kernels into the cache "
                 "(once per install: the first simulation then starts at once)"),

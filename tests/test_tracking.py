@@ -317,7 +317,7 @@ def test_a_killed_run_is_marked_failed_when_the_study_next_starts(store):
 
 
 def test_report_stage_links_its_run_to_the_train_run_of_model_json(store, tmp_path):
-    from hexfdi.report import stage
+    from hexfdi.stages import report as stage
 
     cfg = compose([f"paths.results={store / 'results'}", "study=stagelink",
                    f"paths.reports={tmp_path / 'reports'}"])

@@ -306,7 +306,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None) -> int:
     from hexfdi.io import read_record
     from hexfdi.models.bundle import read_bundle, write_json_atomic
     from hexfdi.monitor import plausibility
-    from hexfdi.report.stage import load_study
+    from hexfdi.stages.report import load_study
 
     t_start = time.perf_counter()
     methods = list(methods or registry.names())

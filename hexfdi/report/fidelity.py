@@ -245,7 +245,7 @@ def gust_change(record: pd.DataFrame, column: str, start: float, rise: float, ho
 
 
 def job_seconds(study_dir: Path) -> float:
-    from hexfdi.report.stage import benchmarks
+    from hexfdi.stages.report import benchmarks
 
     b = benchmarks(study_dir)
     return float(b["total_s"].sum()) if not b.empty else math.nan

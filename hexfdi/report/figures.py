@@ -1,7 +1,7 @@
 """The study's figures as pure functions: DataFrames in, a matplotlib ``Figure`` out.
 
-Nothing here reads or writes files; :mod:`hexfdi.report.stage` picks the scenarios (the paper's
-conditions, or the nearest ones the study has), calls these functions and saves PNG + PDF.
+Nothing here reads or writes files; :mod:`hexfdi.report.catalogue` picks the scenarios (the paper's
+conditions, or the nearest ones the study has) and calls these functions; the stage saves PNG + PDF.
 Units on the axes: strain in µε (records hold strain), angles in degrees (records hold rad),
 degradation in % (decisions hold fractions), time in s.
 

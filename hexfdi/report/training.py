@@ -2,7 +2,7 @@
 
 Paper values are from its text (seed paper, Tables 2 and 3; mission.md §3); ours are read from the
 train stage's ``results/<study>/model/metrics.json`` (hexfdi/train.py). Pure functions: the
-report stage reads the file and writes the Markdown.
+report stage (hexfdi/stages/report.py) reads the file and writes the Markdown.
 
 What is compared and how far it is comparable:
 
@@ -19,11 +19,8 @@ What is compared and how far it is comparable:
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 # paper Table 2 (perceptron) and Table 3 (regressions), seed paper §III.B
@@ -32,14 +29,6 @@ PAPER_TABLE2: dict[str, Any] = {"split": (50.0, 25.0, 25.0),
 PAPER_TABLE3: dict[int, dict[str, float]] = {1: {"r2": 0.98, "rmse_pct": 3.73},
                                              2: {"r2": 0.97, "rmse_pct": 5.72},
                                              6: {"r2": 0.97, "rmse_pct": 5.49}}
-
-
-def read_metrics(model_dir: str | os.PathLike) -> dict[str, Any] | None:
-    """The train stage's metrics.json of a study, or None when the model was not trained."""
-    path = Path(model_dir) / "metrics.json"
-    if not path.exists():
-        return None
-    return json.loads(path.read_text(encoding="utf-8"))
 
 
 def _f(x: Any, fmt: str) -> str:

@@ -14,7 +14,7 @@ from hexfdi.config import ConfigError, compose, config_hash
 from hexfdi.features import build_training_table
 from hexfdi.io import write_record
 from hexfdi.report import fidelity as fd
-from hexfdi.report import stage
+from hexfdi.stages import report as stage
 
 FS = 10.0
 STRAINS = [f"strain_out_{i}" for i in range(1, 7)]

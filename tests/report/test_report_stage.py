@@ -13,8 +13,9 @@ import pytest
 
 from hexfdi.config import ConfigError, compose
 from hexfdi.io import write_record
-from hexfdi.report import stage
+from hexfdi.report import analysis
 from hexfdi.report import table4 as t4
+from hexfdi.stages import report as stage
 
 FS = 10.0
 STRAINS = [f"strain_out_{i}" for i in range(1, 7)]
@@ -128,7 +129,7 @@ def tiny(tmp_path_factory):
 def _table(root: Path) -> pd.DataFrame:
     sd = root / "results" / "tiny"
     study = stage.load_study(sd / "scenarios.parquet", sd / "monitor", sd / "sim")
-    return t4.aggregate(stage.score_all(study)).set_index("set")
+    return t4.aggregate(analysis.score_all(study)).set_index("set")
 
 
 def test_sets_follow_the_paper_grouping(tiny):
@@ -229,7 +230,7 @@ def test_missing_decisions_are_reported_not_scored(tmp_path):
     pd.concat([idx, extra], ignore_index=True).to_parquet(sd / "scenarios.parquet")
     study = stage.load_study(sd / "scenarios.parquet", sd / "monitor", sd / "sim")
     assert study.missing_decisions == ["h_gone"]
-    assert [s.id for s in stage.score_all(study).scenarios] == ["h_sev"]
+    assert [s.id for s in analysis.score_all(study).scenarios] == ["h_sev"]
 
 
 def test_missing_index_is_a_config_error(tmp_path):
@@ -240,16 +241,16 @@ def test_missing_index_is_a_config_error(tmp_path):
 def test_find_prefers_exact_conditions_then_the_nearest_state(tiny):
     sd = tiny / "results" / "tiny"
     study = stage.load_study(sd / "scenarios.parquet", sd / "monitor", sd / "sim")
-    r = stage.find(study, health="healthy", turbulence="severe", state=(7.9, 3.9))
+    r = analysis.find(study, health="healthy", turbulence="severe", state=(7.9, 3.9))
     assert r["id"] == "h_sev"  # test phase is preferred over the train records
-    r = stage.find(study, health="healthy", turbulence="severe", state=(7.9, 3.9),
+    r = analysis.find(study, health="healthy", turbulence="severe", state=(7.9, 3.9),
                    phases=("train",))
     assert r["id"] == "tr_h3"  # (8, 4)
-    assert stage.find(study, health="gust", gust_magnitude=10.0,
+    assert analysis.find(study, health="gust", gust_magnitude=10.0,
                       directions=[(-1, 0, 0)]) is None  # anti-parallel is not parallel
-    assert stage.find(study, health="gust", gust_magnitude=10.0,
+    assert analysis.find(study, health="gust", gust_magnitude=10.0,
                       directions=[(1, 0, 0)])["id"] == "g10"
-    assert stage.find(study, health="rotor1", degradation=0.8, states="modeled") is None
+    assert analysis.find(study, health="rotor1", degradation=0.8, states="modeled") is None
 
 
 def test_benchmarks_are_summed_per_rule(tmp_path):
@@ -322,7 +323,7 @@ def test_figure_decisions_equal_the_monitor_stage_output(tmp_path):
     cfg = _cfg(tmp_path)
     study = stage.load_study(sd / "scenarios.parquet", sd / "monitor", sd / "sim")
     assert sid not in study.decisions
-    assert stage.figure_decisions(study, cfg, sd / "model" / "model.json") == [sid]
+    assert stage.figure_decisions(study, cfg, sd / "model" / "model.json", sd / "sim") == [sid]
     ref = tmp_path / "ref.parquet"
     mcfg = compose([f"monitor.input={sd / 'sim' / (sid + '.parquet')}",
                     f"monitor.model={sd / 'model' / 'model.json'}", f"monitor.output={ref}",
@@ -334,7 +335,7 @@ def test_figure_decisions_equal_the_monitor_stage_output(tmp_path):
     pd.testing.assert_frame_equal(got.reset_index(drop=True), expect.reset_index(drop=True))
     # no model: nothing is computed and the figure is skipped later
     study2 = stage.load_study(sd / "scenarios.parquet", sd / "monitor", sd / "sim")
-    assert stage.figure_decisions(study2, cfg, sd / "model" / "absent.json") == []
+    assert stage.figure_decisions(study2, cfg, sd / "model" / "absent.json", sd / "sim") == []
 
 
 def test_readme_shows_tables_2_and_3_beside_the_paper(tmp_path):

@@ -111,7 +111,7 @@ HAS = {
     "features": stage_exists("hexfdi.features"),
     "train": stage_exists("hexfdi.train"),
     "monitor": stage_exists("hexfdi.monitor.stage"),
-    "report": stage_exists("hexfdi.report.stage"),
+    "report": stage_exists("hexfdi.stages.report"),
 }
 
 
@@ -238,7 +238,7 @@ def figure_labels(wildcards):
     paper's figure numbers are zero-padded ('Fig. 05') to sort by number."""
     import re
 
-    from hexfdi.report.stage import figure_labels as labels
+    from hexfdi.stages.report import figure_labels as labels
 
     out = dict(labels(P.report_dir, wildcards.name))
     out["figure"] = re.sub(r"^Fig\. (\d+)", lambda m: f"Fig. {int(m.group(1)):02d}",
@@ -276,7 +276,7 @@ CODE = {
     "features": _code_hash("features.py", "io.py"),
     "train": _code_hash("train.py", "models", "tracking.py"),
     "monitor": _code_hash("monitor", "features.py", "models", "io.py"),
-    "report": _code_hash("report", "monitor", "tracking.py"),
+    "report": _code_hash("report", "stages/report.py", "monitor", "tracking.py"),
 }
 
 _COMPOSER = Composer()
