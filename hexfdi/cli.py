@@ -17,7 +17,7 @@ from collections.abc import Sequence
 # name: (module:function, one-line help). A stage whose module is absent is not listed.
 STAGES: dict[str, tuple[str, str]] = {
     "simulate": ("hexfdi.sim.simulate:run", "simulate one scenario, write paths.output (Parquet)"),
-    "scenarios": ("hexfdi.scenarios:run", "expand a grid into the scenario index of a study"),
+    "scenarios": ("hexfdi.stages.scenarios:run", "expand a grid into the study's scenario index"),
     "features": ("hexfdi.features:run", "build the training feature table from simulated records"),
     "train": ("hexfdi.train:run", "train the perceptron and the Scheffé regressions (MLflow)"),
     "monitor": ("hexfdi.monitor.stage:run", "run the online monitor over a record or a stream"),

@@ -8,28 +8,23 @@ seed derived from ``sha256(grid.seed, id)``, so any scenario can be regenerated 
 :meth:`Scenario.overrides` gives the Hydra overrides that turn the base configuration into that
 scenario; the study's own overrides (``grid.overrides``) are appended after them so they win.
 
-:class:`Composer` composes many configurations in one process about 15× faster than
-:func:`hexfdi.config.compose` (one Hydra defaults-list pass per distinct set of group selections,
-then Hydra's own value-override rules); :func:`run_batch` uses it to run a stage over many
-scenarios in one interpreter, which is how the workflow keeps the per-job overhead small.
+Pure functions of the grid and of a composed configuration: composing the scenarios' configs
+(:class:`hexfdi.stages.compose.Composer`), writing the index (:mod:`hexfdi.stages.scenarios`) and
+running a stage over a batch of scenarios (:mod:`hexfdi.stages.batch`) are the stages' part.
 """
 
 from __future__ import annotations
 
-import copy
 import hashlib
-import importlib
 import json
 import math
-import sys
-import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from hexfdi.config import CONF_DIR, ConfigError, compose, config_hash, normalise_overrides
+from hexfdi.config import ConfigError, config_hash
 
 PHASES = ("train", "test", "figure")  # figure: drawn in the report, never scored in Table 4
 BLOCK_KINDS = ("healthy", "gust", "fault")
@@ -405,71 +400,7 @@ def scenario_metadata(cfg: DictConfig) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------------------------
-# fast composition of many configurations
-# --------------------------------------------------------------------------------------------
-
-
-class Composer:
-    """Compose many configurations in one process, identical to :func:`hexfdi.config.compose`.
-
-    Hydra's defaults-list pass (~0.2 s) runs once per distinct set of group selections; the value
-    overrides are then applied to a copy with Hydra's own rules (``ConfigLoaderImpl``), which is
-    what Hydra does after that pass too. Overrides Hydra treats specially (package or delete
-    syntax on groups, ``hydra.*``) fall back to a full compose.
-    """
-
-    def __init__(self) -> None:
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-
-        self._parser = OverridesParser.create()
-        self._bases: dict[tuple[str, ...], DictConfig] = {}
-
-    def _is_group(self, key: str) -> bool:
-        return (CONF_DIR / key).is_dir()
-
-    def _base(self, groups: tuple[str, ...]) -> DictConfig:
-        if groups not in self._bases:
-            from hydra import compose as hydra_compose
-            from hydra import initialize_config_dir
-
-            from hexfdi.config import register_schemas
-
-            register_schemas()  # hexfdi.config registers them only when Hydra composes
-            with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-                self._bases[groups] = hydra_compose(config_name="config", overrides=list(groups))
-        return self._bases[groups]
-
-    def __call__(self, overrides: Sequence[str], validate_config: bool = True) -> DictConfig:
-        from hydra._internal.config_loader_impl import ConfigLoaderImpl
-        from hydra.errors import HydraException
-        from omegaconf.errors import OmegaConfBaseException
-
-        from hexfdi.config import _one_line, finish_config
-
-        ovs = normalise_overrides(list(overrides))
-        try:
-            parsed = self._parser.parse_overrides(ovs)
-            groups, values = [], []
-            for o in parsed:
-                if o.is_hydra_override() or o.package is not None:
-                    return compose(overrides, validate_config)
-                if self._is_group(o.key_or_group):
-                    if o.is_delete() or o.is_add() or o.is_force_add():
-                        return compose(overrides, validate_config)
-                    groups.append(o)
-                else:
-                    values.append(o)
-            # last selection of a group wins, as in Hydra's defaults list
-            last = {o.key_or_group: o.input_line for o in groups}
-            cfg = copy.deepcopy(self._base(tuple(sorted(last.values()))))
-            ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
-        except (HydraException, OmegaConfBaseException) as e:
-            raise ConfigError(_one_line(e)) from None
-        return finish_config(cfg, validate_config)
-
-
-# --------------------------------------------------------------------------------------------
-# stage entry points
+# overrides and record keys of scenario jobs
 # --------------------------------------------------------------------------------------------
 
 
@@ -493,93 +424,10 @@ def record_key(s: Scenario, base_sim_hash: str, study_overrides: Sequence[str]) 
     sim overrides (applied after the scenario's, so part of the result). Equal keys therefore
     mean equal sim configs; a different spelling of one config only costs a second simulation.
     The record's exact composed hash (its metadata ``config_hash``) is not the key because
-    composing each of Table 1's 752 scenarios took 65 s here, against ~1 s for this.
+    composing every scenario of a grid at workflow parse time costs far more than hashing its
+    overrides (figures: docs/timings.md).
     """
     blob = json.dumps({"sim": base_sim_hash, "scenario": s.overrides(),
                        "study": [o for o in study_overrides if is_sim_override(o)]},
                       sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
-
-
-def index_frame(cfg: DictConfig, composer: Composer | None = None):
-    """The scenario index of ``cfg``'s study: one row of record metadata per scenario.
-
-    Each scenario is composed exactly as its simulation job composes it (its overrides, then
-    ``grid.overrides``), so the rows equal the ``hexfdi.scenario`` metadata of the records.
-    """
-    import pandas as pd
-
-    composer = composer or Composer()
-    study = list(cfg.grid.overrides)
-    rows = []
-    for s in expand_grid(cfg.grid):
-        ovs = scenario_overrides(s, study)
-        meta = scenario_metadata(composer(ovs))
-        meta["block"] = s.block
-        meta["file"] = f"{cfg.paths.sim_dir}/{s.id}.parquet"
-        # the scenario's own overrides: `hexfdi simulate <these> <study's> paths.output=...`
-        meta["overrides"] = json.dumps(s.overrides())
-        rows.append(meta)
-    df = pd.DataFrame(rows, columns=[*METADATA_KEYS, "block", "file", "overrides"])
-    df["rotor"] = df["rotor"].astype("Int64")
-    df["onset"] = df["onset"].astype("float64")
-    return df
-
-
-def run(cfg: DictConfig) -> int:
-    """Stage ``hexfdi scenarios``: write the study index ``paths.index`` (Parquet)."""
-    from hexfdi.io import write_table_atomic
-
-    t0 = time.perf_counter()
-    df = index_frame(cfg)
-    summary = grid_summary(expand_grid(cfg.grid))
-    write_table_atomic(cfg.paths.index, df, metadata={
-        "hexfdi.grid": OmegaConf.to_container(cfg.grid, resolve=True),
-        "hexfdi.summary": summary, "hexfdi.study": cfg.study})
-    print(f"hexfdi scenarios: {len(df)} scenarios ({summary['train_scenarios']} train, "
-          f"{summary['test_scenarios']} test, {summary['seconds']:g} s simulated) -> "
-          f"{cfg.paths.index} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    return 0
-
-
-def stage_function(stage: str) -> Callable[[DictConfig], Any]:
-    """The ``run(cfg)`` of a ``hexfdi`` stage (the table in :mod:`hexfdi.cli`)."""
-    from hexfdi.cli import STAGES
-
-    if stage not in STAGES:
-        raise ConfigError(f"stage = {stage!r} is not one of {'|'.join(STAGES)}")
-    module, func = STAGES[stage][0].split(":")
-    return getattr(importlib.import_module(module), func)
-
-
-def run_batch(stage: str, items: Sequence[Sequence[str]], log: Any = None) -> list[dict]:
-    """Run ``stage`` once per override list in ``items``, all in this one process.
-
-    Imports, JIT loading and Hydra's defaults pass are paid once per batch instead of once per
-    scenario. Stops at the first failure (the job fails and Snakemake removes its outputs).
-    Returns one timing row per item and prints it to ``log`` (a stream) as it goes.
-    """
-    log = log or sys.stderr
-    t0 = time.perf_counter()
-    from hexfdi.names import prepare_outputs
-
-    fn = stage_function(stage)
-    composer = Composer()
-    t_import = time.perf_counter() - t0
-    print(f"[{stage}] {len(items)} items; import {t_import:.2f} s", file=log, flush=True)
-    stats = []
-    for k, ovs in enumerate(items):
-        t1 = time.perf_counter()
-        cfg = composer(ovs)
-        prepare_outputs(cfg, stage)  # outputs under results/ or reports/; stale temps swept
-        t2 = time.perf_counter()
-        rc = fn(cfg)
-        t3 = time.perf_counter()
-        if rc not in (None, 0):
-            raise RuntimeError(f"{stage} {cfg.scenario.id}: exit status {rc}")
-        row = {"item": k, "id": str(cfg.scenario.id), "compose_s": t2 - t1, "run_s": t3 - t2}
-        stats.append(row)
-        print(f"[{stage}] {k + 1}/{len(items)} {row['id']}: compose {row['compose_s']:.3f} s, "
-              f"run {row['run_s']:.2f} s", file=log, flush=True)
-    print(f"[{stage}] done in {time.perf_counter() - t0:.1f} s", file=log, flush=True)
-    return stats

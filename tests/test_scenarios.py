@@ -1,4 +1,5 @@
-"""hexfdi.scenarios: the Table 1 grid, ids, seeds, overrides, metadata and fast composition."""
+"""hexfdi.scenarios: the Table 1 grid, ids, seeds, overrides, metadata; hexfdi.stages.compose
+(fast composition) and hexfdi.stages.scenarios (the index stage)."""
 
 from __future__ import annotations
 
@@ -16,17 +17,16 @@ import pytest
 
 from hexfdi.config import ConfigError, compose, config_hash, to_dict
 from hexfdi.scenarios import (
-    Composer,
     batches,
     chunks,
     derive_seed,
     expand_grid,
     grid_summary,
-    index_frame,
-    run,
     scenario_metadata,
     scenario_overrides,
 )
+from hexfdi.stages.compose import Composer
+from hexfdi.stages.scenarios import index_frame, run
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,8 @@ import pytest
 from hexfdi.atomic import TEMP_RE
 from hexfdi.cli import main
 from hexfdi.config import compose
-from hexfdi.scenarios import expand_grid, run_batch
+from hexfdi.scenarios import expand_grid
+from hexfdi.stages.batch import run_batch
 
 pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[2]

@@ -136,7 +136,7 @@ def _old_record(path: Path, config_hash: str) -> None:
 
 def test_adopt_records_moves_a_studys_own_records_into_the_store(tmp_path):
     from hexfdi.config import config_hash
-    from hexfdi.scenarios import Composer
+    from hexfdi.stages.compose import Composer
 
     grid = expand_grid(compose(["grid=smoke"]).grid)
     study = ["study=old", "grid=smoke", "sim.on_divergence=truncate"]

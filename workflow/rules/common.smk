@@ -22,12 +22,12 @@ from hexfdi.config import (  # noqa: E402
     to_dict,
 )
 from hexfdi.scenarios import (  # noqa: E402
-    Composer,
     batches,
     chunks,
     expand_grid,
     record_key,
 )
+from hexfdi.stages.compose import Composer  # noqa: E402
 
 # ------------------------------------------------------------------ Snakemake-level config
 # Only run-time switches live here; every scientific parameter is in conf/ (Hydra).
@@ -272,7 +272,7 @@ def _section_hash(*sections):
 
 CODE = {
     "simulate": _code_hash("sim", "io.py"),
-    "scenarios": _code_hash("scenarios.py"),
+    "scenarios": _code_hash("scenarios.py", "stages/scenarios.py", "stages/compose.py"),
     "features": _code_hash("features.py", "io.py"),
     "train": _code_hash("train.py", "models", "tracking.py"),
     "monitor": _code_hash("monitor", "features.py", "models", "io.py"),

@@ -7,7 +7,7 @@ study's come from the workflow config, so they are not a rerun trigger themselve
 import sys
 import traceback
 
-from hexfdi.scenarios import run_batch
+from hexfdi.stages.batch import run_batch
 
 snakemake = globals()["snakemake"]  # injected by Snakemake's script preamble
 study = list(snakemake.config["study_overrides"])
