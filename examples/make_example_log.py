@@ -15,7 +15,7 @@ record, written as ``examples/reference_10hz.csv``) and at 100 Hz (``sim.sensors
   driver loop on a busy flight computer), the strain value stays that of the nominal instant
   (simplification: the strains change by 0.07 µε per ms in the median, 0.8 µε at most, against
   a gauge noise of 0.5 µε), and the log is sorted by timestamp as a logger writes it;
-- a ULog file (hexfdi.monitor.readers.write_ulog, read back with pyulog).
+- a ULog file (hexfdi.stages.readers.write_ulog, read back with pyulog).
 
 The simulations run in ``results/examples/`` (outputs never escape results/); only the two
 small files land in ``examples/``. ``examples/model.json`` is the model of a smoke-grid study
@@ -68,7 +68,7 @@ def autopilot_log(df: pd.DataFrame, seed: int = 7) -> tuple[np.ndarray, np.ndarr
 
 
 def main() -> int:
-    from hexfdi.monitor.readers import write_ulog
+    from hexfdi.stages.readers import write_ulog
 
     ref = simulate(10.0)
     ref[["t", *CHANNELS]].to_csv(OUT / "reference_10hz.csv", index=False, float_format="%.9g")

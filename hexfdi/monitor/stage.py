@@ -5,7 +5,7 @@
 Input (``monitor.input``), checked against the input contract (hexfdi.monitor.contract; README
 "Use the monitor on your own flight data") before any decision, every violation one ConfigError
 line (exit code 2, nothing written):
-- a log file (hexfdi.monitor.readers): a hexfdi record or any Parquet table, a CSV file with a
+- a log file (hexfdi.stages.readers): a hexfdi record or any Parquet table, a CSV file with a
   header line, or a PX4 ULog file (``monitor.ulog_topic``). ``monitor.time_column`` in
   ``monitor.time_unit``; the six strains from ``monitor.channels`` (a list in boom order or a
   mapping {column: model channel}) in ``monitor.strain_unit``.
@@ -95,7 +95,7 @@ def read_input(cfg: Any, packed: Any) -> tuple[np.ndarray, np.ndarray, dict[str,
     """(t in s from t0, X in strain in the model's channel order, scenario metadata, inferred
     input rate, t0 in s) of ``monitor.input``, checked against the input contract."""
     from hexfdi.monitor import contract, plausibility
-    from hexfdi.monitor.readers import read_log
+    from hexfdi.stages.readers import read_log
 
     c = _contract(cfg, packed)
     path = Path(str(cfg.monitor.input))
@@ -370,7 +370,7 @@ def run(cfg: Any) -> int:
     """The ``monitor`` stage (module docstring)."""
     from hexfdi.monitor import plausibility
     from hexfdi.monitor.batch import pack_bundle
-    from hexfdi.monitor.export import load_bundle
+    from hexfdi.stages.bundles import load_bundle
     mc = cfg.monitor
     if not str(mc.input):
         raise ConfigError("monitor.input is empty: give a Parquet/CSV/ULog log or '-' for stdin")

@@ -95,7 +95,7 @@ def figure_decisions(study: Study, cfg: Any, model_path: str | os.PathLike,
     from hexfdi.monitor import plausibility
     from hexfdi.monitor import stage as mstage
     from hexfdi.monitor.batch import pack_bundle
-    from hexfdi.monitor.export import load_bundle
+    from hexfdi.stages.bundles import load_bundle
 
     sdir = Path(sim_dir)
     rows = [r for r in study.index.to_dict("records")

@@ -171,7 +171,7 @@ def test_plot_memory_is_bounded_for_a_log_with_a_huge_time_jump(setup):
 
 def test_ulog_log_array_field_topic_choice_and_corrupt_file(setup, capsys):
     pytest.importorskip("pyulog")
-    from hexfdi.monitor.readers import write_ulog
+    from hexfdi.stages.readers import write_ulog
 
     d, b, t, X = setup
     t_us = (t * 1e6).astype(np.uint64) + 50_000_000

@@ -14,7 +14,8 @@ from hexfdi.models import perceptron as pmod
 from hexfdi.models import regression as rmod
 from hexfdi.models.bundle import bundle_from_dict, read_bundle, write_bundle
 from hexfdi.monitor import decide_means, pack_bundle
-from hexfdi.monitor.export import bundle_from_models, export_onnx, load_bundle, torch_module
+from hexfdi.monitor.export import bundle_from_models, export_onnx, torch_module
+from hexfdi.stages.bundles import load_bundle
 from tests.monitor.conftest import make_bundle_dict
 
 

@@ -1,4 +1,4 @@
-"""Flight-log readers of the monitor: CSV, Parquet and PX4 ULog into one table.
+"""Flight-log readers of the monitor stage: CSV, Parquet and PX4 ULog into one table.
 
 Public API::
 
@@ -20,6 +20,9 @@ ConfigError line naming ``monitor.input`` and the reader's reason, never a trace
 format, add-logged and data messages) for one topic of uint64 ``timestamp`` plus float32 /
 uint64 fields, as PX4's logger lays it out; it exists so that the example log and the tests
 have a real ``.ulg`` to read, and is checked by reading its files back with pyulog.
+
+They open and write files, so they sit with the stages (formerly hexfdi/monitor/readers.py); the
+monitor itself only sees the table they return.
 """
 
 from __future__ import annotations
