@@ -16,12 +16,12 @@ from collections.abc import Sequence
 
 # name: (module:function, one-line help). A stage whose module is absent is not listed.
 STAGES: dict[str, tuple[str, str]] = {
-    "simulate": ("hexfdi.stages.simulate:run", "simulate one scenario, write paths.output"),
-    "scenarios": ("hexfdi.scenarios:run", "expand a grid into the scenario index of a study"),
+    "simulate": ("hexfdi.stages.simulate:run", "simulate one scenario, write paths.output (Parquet)"),
+    "scenarios": ("hexfdi.stages.scenarios:run", "expand a grid into the study's scenario index"),
     "features": ("hexfdi.features:run", "build the training feature table from simulated records"),
     "train": ("hexfdi.train:run", "train the perceptron and the Scheffé regressions (MLflow)"),
     "monitor": ("hexfdi.monitor.stage:run", "run the online monitor over a record or a stream"),
-    "report": ("hexfdi.report.stage:run", "Table 4 and the study's figures"),
+    "report": ("hexfdi.stages.report:run", "Table 4 and the study's figures"),
     "fidelity": ("hexfdi.report.fidelity:run", "table of the fidelity studies, reports/fidelity/"),
     "compile": ("hexfdi.sim.jit:run", "compile the simulator's numba kernels into the cache "
                 "(once per install: the first simulation then starts at once)"),
