@@ -84,3 +84,57 @@ def test_the_controller_design_cache_key_follows_the_blas_and_numpy_settings(mon
     k0 = stage.design_cache_key(sim)
     monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
     assert stage.design_cache_key(sim) != k0
+
+
+# -------------------------------------------------------------------------------------------
+# record keys: the layout fields (hexfdi/sim/layout.py) keep today's configs' hashes and keys
+# -------------------------------------------------------------------------------------------
+
+# what main (e00f02d, before the layout fields existed) computes for the default Table 1 study:
+# config_hash(compose([]), "sim") and the store key of scenario test-fault-r6-d100-v4-m2
+# (results/default/sim/<id>.parquet -> ../../sims/<key>.parquet). A change of a sim default
+# changes both (and re-simulates every store): update them then, deliberately.
+MAIN_DEFAULT_SIM_HASH = "bc6236b701047769"
+MAIN_R6_D100_KEY = "bcdc7d3f1f0a27ebaff2"
+TABLE1_STUDY = ["study=default", "grid=table1", "sim.on_divergence=truncate"]
+
+
+def _v1_hash(d):
+    """The hash rule before the layout fields existed (sha1 of the key-sorted JSON)."""
+    import hashlib
+
+    return hashlib.sha1(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def test_the_hexacopter_layout_fields_leave_the_config_hash_as_it_was_before_them():
+    from hexfdi.config import compose, config_hash, to_dict
+
+    cfg = compose(["sim/fault=rotor", "sim.fault.rotor=2"])
+    sim = to_dict(cfg)["sim"]
+    assert sim["vehicle"]["spin"] == [1.0, -1.0, 1.0, -1.0, 1.0, -1.0]
+    old = {**sim, "vehicle": {k: v for k, v in sim["vehicle"].items()
+                              if k not in ("rotor_azimuth_offset_deg", "spin")}}
+    assert config_hash(cfg, "sim") == _v1_hash(old)
+    whole = to_dict(cfg)
+    assert config_hash(cfg) == _v1_hash({**whole, "sim": old})
+    assert config_hash(compose([]), "sim") == MAIN_DEFAULT_SIM_HASH
+
+
+def test_a_layout_other_than_the_hexacopters_enters_the_config_hash():
+    from hexfdi.config import compose, config_hash
+
+    base = config_hash(compose([]), "sim")
+    mirrored = config_hash(compose(["sim.vehicle.spin=[-1,1,-1,1,-1,1]"]), "sim")
+    octo = config_hash(compose(["sim/vehicle=octocopter"]), "sim")
+    assert len({base, mirrored, octo}) == 3
+
+
+def test_the_store_key_of_a_table1_record_is_the_one_main_computes():
+    from hexfdi.config import compose, config_hash, normalise_overrides
+    from hexfdi.scenarios import expand_grid, record_key
+    from hexfdi.stages.compose import Composer
+
+    s = {s.id: s for s in expand_grid(compose(TABLE1_STUDY).grid)}["test-fault-r6-d100-v4-m2"]
+    combo = tuple(o for o in normalise_overrides(s.overrides()) if o.startswith("sim/"))
+    base = config_hash(Composer()([*combo, *TABLE1_STUDY]), "sim")  # workflow common.smk
+    assert record_key(s, base, TABLE1_STUDY) == MAIN_R6_D100_KEY
