@@ -182,7 +182,8 @@ def test_design_key_follows_the_source_of_the_design(monkeypatch):
     names = {p.relative_to(REPO / "hexfdi").as_posix() for p in ctl.design_sources()}
     assert {"sim/controller.py", "sim/model.py", "sim/trim.py", "sim/rotor.py",
             "sim/inflow.py", "sim/airframe.py", "config.py"} <= names
-    assert "report/stage.py" not in names and "train.py" not in names
+    assert "stages/report.py" not in names and "report/analysis.py" not in names
+    assert "train.py" not in names
     sim = sim_params(compose([]))
     key = ctl._design_key(sim)
     monkeypatch.setattr(ctl, "_SOURCE_HASH", ["0" * 64])  # as if any of those files changed
