@@ -168,7 +168,8 @@ def test_adopt_from_hard_links_another_studys_records_of_an_equal_config(tmp_pat
     other keys) are taken for the new study after their config hash is checked, as hard links
     (the same bytes, no copy), and only the batch of the stale record is left to simulate."""
     from hexfdi.config import config_hash
-    from hexfdi.scenarios import Composer, record_key
+    from hexfdi.scenarios import record_key
+    from hexfdi.stages.compose import Composer
 
     grid = expand_grid(compose(["grid=smoke"]).grid)
     donor = ["study=v", "grid=smoke", "sim.on_divergence=truncate", "sim.boom.tip_loads=thrust"]
