@@ -334,6 +334,13 @@ class RegressionConfig:
 
 @dataclass
 class ModelConfig:
+    """The diagnoser the train and monitor stages run: ``model=<name>`` selects
+    conf/model/<name>.yaml, which sets ``name`` (a method of hexfdi.diagnosers.REGISTRY) and its
+    ``params``; ``perceptron`` and ``regression`` are the paper's settings, which the other
+    methods reuse for the parts they share with it."""
+
+    name: str = "paper"
+    params: dict[str, Any] = field(default_factory=dict)
     perceptron: PerceptronConfig = field(default_factory=PerceptronConfig)
     regression: RegressionConfig = field(default_factory=RegressionConfig)
 
@@ -1055,6 +1062,9 @@ def validate(cfg: DictConfig) -> None:
     _range("monitor.spike_z", mw.spike_z, 3.0, None)
     _range("monitor.stuck_noise_fraction", mw.stuck_noise_fraction, 0.0, 1.0)
     _range("monitor.dead_channel_window", mw.dead_channel_window, 0.0, None, lo_open=True, unit="s")
+    from hexfdi.diagnosers import REGISTRY as DIAGNOSERS  # lazy: it imports this module
+
+    _choice("model.name", cfg.model.name, tuple(DIAGNOSERS))
     pc = cfg.model.perceptron
     _choice("model.perceptron.optimizer", pc.optimizer, ("lbfgs", "adam"))
     _positive("model.perceptron.lr", pc.lr)

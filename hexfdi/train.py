@@ -17,6 +17,18 @@ artifacts under ``model/`` (``model/model.json`` is what the monitor downloads).
 The perceptron trains on the ``balanced`` rows of the table, split 50:25:25 stratified by class
 (seed ``model.perceptron.seed``); the scaler is fitted on the learn split only. The regressions use
 every fault window of their rotor.
+
+Another diagnoser (``model=<name>``, conf/model/<name>.yaml; hexfdi.diagnosers): the paper's
+models are fitted first as above (most methods reuse its perceptron or lines, and Tables 2–3 of
+the report stay the paper's reference), then the method is fitted on the same table
+(:func:`fit_diagnoser`; the sequential rules also read the training records' window streams,
+formed as the monitor forms them) and ``model.json`` is its bundle (format
+``hexfdi.diagnoser/1``), which ``hexfdi monitor`` decides with. ``perceptron.pt``, the
+figures and ``metrics.json`` are the paper's models of the same table, plus
+``metrics.json["diagnoser"]`` (method, params, the fit's own record). The MLflow run logs
+model.json as an artifact; the pyfunc ``monitor`` model is registered for ``model=paper`` only
+(its wrapper evaluates the paper's bundle). ``model=paper`` is the code path of before, so its
+model.json does not move.
 """
 
 from __future__ import annotations
@@ -164,12 +176,17 @@ def _save_figure(fig: Any, path: Path) -> None:
         fig.savefig(tmp, format="png", dpi=120)
 
 
-def write_outputs(out: TrainOutputs, model_dir: str | os.PathLike) -> list[Path]:
-    """model.json, perceptron.pt, metrics.json and the figures; the paths written."""
+def write_outputs(out: TrainOutputs, model_dir: str | os.PathLike,
+                  diagnoser: dict[str, Any] | None = None) -> list[Path]:
+    """model.json (the paper's bundle, or the ``diagnoser`` document), perceptron.pt,
+    metrics.json and the figures; the paths written."""
     d = Path(model_dir)
     d.mkdir(parents=True, exist_ok=True)
     files = [d / "model.json", d / "perceptron.pt", d / "metrics.json"]
-    bundle_mod.write_bundle(files[0], out.bundle)
+    if diagnoser is None:
+        bundle_mod.write_bundle(files[0], out.bundle)
+    else:
+        bundle_mod.write_json_atomic(files[0], diagnoser)
     pmod.save_perceptron(files[1], out.result)
     bundle_mod.write_json_atomic(files[2], out.metrics)
     for name, fig in out.figures.items():
@@ -200,12 +217,55 @@ def _log(tr: Any, out: TrainOutputs) -> None:
 
 
 def model_label(cfg: Any) -> str:
-    """What the run trains, for its name: 'perceptron-lbfgs' (diagnoser and optimiser)."""
-    return f"perceptron-{cfg.model.perceptron.optimizer}"
+    """What the run trains, for its name: 'perceptron-lbfgs' (the paper, with its optimiser),
+    else the diagnoser's name ('kofn')."""
+    name = str(cfg.model.name)
+    return f"perceptron-{cfg.model.perceptron.optimizer}" if name == "paper" else name
+
+
+def training_ids(cfg: Any) -> list[str]:
+    """Ids of the study's training scenarios (``paths.index``)."""
+    from hexfdi.config import ConfigError
+
+    path = Path(cfg.paths.index)
+    if not path.exists():
+        raise ConfigError(f"paths.index = {str(path)!r} does not exist (run the study's "
+                          "scenarios rule first)")
+    idx = pd.read_parquet(path, columns=["id", "phase"])
+    return idx.loc[idx["phase"] == "train", "id"].astype(str).tolist()
+
+
+def fit_diagnoser(table: pd.DataFrame, cfg: Any, paper: bundle_mod.Bundle,
+                  provenance: dict[str, Any], train_records: Any = None) -> dict[str, Any]:
+    """The bundle document of the method ``cfg.model.name`` fitted on ``table`` (no I/O when
+    ``train_records`` is given; else the sequential rules read the study's training records).
+    ``paper``: the paper's bundle of the same table (the parts the method shares with it)."""
+    from omegaconf import DictConfig, OmegaConf
+
+    from hexfdi import diagnosers
+    from hexfdi.diagnosers.base import FitContext
+    from hexfdi.diagnosers.stream import study_streams
+
+    name = str(cfg.model.name)
+    method = diagnosers.get(name)
+    p = cfg.model.params
+    params = OmegaConf.to_container(p, resolve=True) if isinstance(p, DictConfig) else dict(p)
+    stride = float(cfg.features.stride)
+    if train_records is None:
+        train_records = (study_streams(cfg, training_ids(cfg), paper.channels, paper.fs,
+                                       paper.window_s, stride)
+                         if getattr(method, "needs_streams", False) else ())
+    ctx = FitContext(classes=labels.from_config(cfg), channels=tuple(paper.channels),
+                     window_s=float(paper.window_s), stride_s=stride, fs=float(paper.fs),
+                     seed=int(cfg.grid.seed), train_records=train_records,
+                     provenance=dict(provenance), cfg=cfg, paper=paper)
+    return method.fit(table, params, ctx)
 
 
 def run(cfg: Any) -> int:
     """The ``train`` stage (module docstring)."""
+    from omegaconf import OmegaConf
+
     from hexfdi import tracking
     from hexfdi.config import ConfigError, config_hash, to_dict
 
@@ -218,8 +278,24 @@ def run(cfg: Any) -> int:
         provenance = {"study": str(cfg.study), "config_hash": config_hash(to_dict(cfg)),
                       "git_commit": tracking.git_commit(), "mlflow_run_id": tr.run_id}
         out = train_models(table, cfg, provenance)
-        files = write_outputs(out, cfg.paths.model_dir)
-        if tr.enabled:
+        doc = None
+        if str(cfg.model.name) != "paper":
+            doc = fit_diagnoser(table, cfg, out.bundle, provenance)
+            out.metrics["diagnoser"] = {
+                "method": doc["method"], "format": doc["format"],
+                "params": OmegaConf.to_container(cfg.model.params, resolve=True),
+                "fit": doc.get("fit", {}),
+                "note": "perceptron, regression: the paper's models of the same table "
+                        "(perceptron.pt, figures); model.json is the diagnoser's bundle"}
+        files = write_outputs(out, cfg.paths.model_dir, doc)
+        if tr.enabled and doc is not None:
+            _log(tr, out)
+            tr.log_params({"diagnoser.method": doc["method"], **{
+                f"diagnoser.chosen.{k}": v for k, v in
+                ((doc.get("fit") or {}).get("chosen") or {}).items()}})
+            tr.log_dataset(table, path, f"features-{cfg.study}", targets="label")
+            tr.log_artifacts(files, "model")
+        elif tr.enabled:
             _log(tr, out)
             tr.log_dataset(table, path, f"features-{cfg.study}", targets="label")
             # several rows, or torch.export specialises the batch dimension to the example's
@@ -233,6 +309,9 @@ def run(cfg: Any) -> int:
                 registered_model_name=tracking.experiment_name(cfg),
                 alias=(tracking.CHAMPION_ALIAS if str(cfg.study) == tracking.CHAMPION_STUDY
                        else None))
+    if doc is not None:
+        print(f"hexfdi train: diagnoser {doc['method']} fitted (model.json: {doc['format']}); "
+              "the paper's models of the same table follow")
     p = out.metrics["perceptron"]
     print(f"hexfdi train: test accuracy {100 * p['accuracy_test']:.2f} % on {p['n_test']} "
           f"windows (epochs {p['epochs']}, best {p['best_epoch']})")

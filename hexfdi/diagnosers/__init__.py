@@ -1,5 +1,5 @@
 """Pluggable diagnosers (issue 14): one interface (hexfdi/diagnosers/base.py), one module per
-method, one config file per method (conf/diagnosers/<name>.yaml).
+method, one config file per method (conf/model/<name>.yaml, the Hydra option ``model=<name>``).
 
 Public API::
 
@@ -7,10 +7,11 @@ Public API::
     get(name) -> Method                      the method object (fit(table, params, ctx) -> doc)
     load(doc) -> Decider                     a bundle document (model.json of either format)
     load_path(path) -> Decider
-    method_config(name) -> dict              conf/diagnosers/<name>.yaml: {name, params, ...}
+    method_config(name) -> dict              conf/model/<name>.yaml: {name, params, ...}
 
 Adding a method: a module here with ``METHOD`` (``name``, ``fit``), its name in ``REGISTRY``,
-and ``conf/diagnosers/<name>.yaml``.
+and ``conf/model/<name>.yaml`` (``defaults: [base_model, _self_]``, ``name``, ``params``);
+then ``hexfdi train model=<name>`` fits it and ``hexfdi monitor`` decides with its bundle.
 """
 
 from __future__ import annotations
@@ -71,17 +72,13 @@ def load_path(path: str | os.PathLike) -> Any:
 
 
 def method_config(name: str, conf_dir: str | os.PathLike = CONF_DIR) -> dict[str, Any]:
-    """The method's config file as a plain dict (``params`` default {}):
-    conf/diagnosers/<name>.yaml, or for the paper's method its Hydra option conf/model/paper.yaml.
-    The other methods are not Hydra ``model`` options yet: the train and monitor stages run the
-    paper's method only, so a ``model=<name>`` that composed would silently train the paper's
-    model under another name."""
+    """The method's Hydra option conf/model/<name>.yaml as a plain dict (``name`` defaults to
+    the file's, ``params`` to {}), without its ``defaults`` list: what ``model=<name>`` puts
+    into ``cfg.model`` over the schema's defaults."""
     from omegaconf import OmegaConf
 
     get(name)
-    path = Path(conf_dir) / "diagnosers" / f"{name}.yaml"
-    if not path.exists():
-        path = Path(conf_dir) / "model" / f"{name}.yaml"
+    path = Path(conf_dir) / "model" / f"{name}.yaml"
     if not path.exists():
         raise ConfigError(f"model = {name!r}: {path} does not exist")
     d = OmegaConf.to_container(OmegaConf.load(path), resolve=True)

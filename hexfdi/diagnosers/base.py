@@ -10,7 +10,7 @@ A diagnoser is three parts evaluated per window of means m (channel order ``chan
 
 Contract (every method, hexfdi/diagnosers/<method>.py)::
 
-    METHOD.name                                  registry name = conf/diagnosers/<name>.yaml
+    METHOD.name                                  registry name = conf/model/<name>.yaml
     METHOD.fit(table, params, ctx) -> dict       the bundle document (JSON-able, numpy-free)
     load(doc) -> Decider                         validates the document (BundleError naming
                                                  the field)

@@ -44,6 +44,8 @@ def _key(s: Mapping[str, float]) -> tuple:
 
 
 class Sequential:
+    needs_streams = True  # FitContext.train_records: the training records' window streams
+
     def __init__(self, name: str, kind: str):
         self.name, self.kind = name, kind
 

@@ -11,6 +11,9 @@ Public API::
                        -> (t_end (m,), means (m, c), flags (m,) str)   the window stream
     decide_windows(decider, t_end, means, flags) -> DataFrame          decision columns
     decide_record(decider, t, X, **kw) -> DataFrame                    both in one call
+    study_streams(cfg, ids, channels, fs, window_s, stride_s)
+        -> [(t_end, means, flags, scenario)]   the window stream of each study record, formed by
+                          the monitor stage's own input path (hexfdi.monitor.stage.decide_log)
     DiagnoserMonitor(decider, *, limits=None, dead_channel_window=1.0)
         .push(t, strains) -> Decision | None;  .frame(decisions) -> DataFrame
 
@@ -110,19 +113,49 @@ def decide_record(decider: Any, t: Any, X: Any, **kw: Any) -> pd.DataFrame:
                                                    dead_channel_window=dead, fs=fs))
 
 
+def study_streams(cfg: Any, ids: Sequence[str], channels: Sequence[str], fs: float,
+                  window_s: float, stride_s: float
+                  ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]]:
+    """(t_end, means, flags, scenario) of each record ``<paths.sim_dir>/<id>.parquet``, windowed
+    as the monitor stage does (its input contract, resampling, sample and plausibility checks,
+    ``cfg.monitor``), with the one-class carrier."""
+    import contextlib
+    import io
+    from pathlib import Path
+
+    from omegaconf import OmegaConf
+
+    from hexfdi.monitor.stage import decide_log
+
+    packed = carrier(channels, fs, window_s, stride_s)
+    lim = plausibility.limits(cfg)
+    out = []
+    for sid in ids:
+        path = Path(cfg.paths.sim_dir) / f"{sid}.parquet"
+        c = OmegaConf.merge(cfg, {"monitor": {"input": str(path), "plot": False}})
+        with contextlib.redirect_stdout(io.StringIO()):  # resampling notes, per record
+            df, means, meta, _ = decide_log(c, None, packed, lim)
+        out.append((df["t"].to_numpy(np.float64), np.asarray(means, dtype=np.float64),
+                    df["flag"].astype(str).to_numpy(), dict(meta)))
+    return out
+
+
 class DiagnoserMonitor:
-    """Streaming decisions of any diagnoser (module docstring)."""
+    """Streaming decisions of any diagnoser (module docstring); ``stride`` and ``resample`` as
+    :class:`hexfdi.monitor.streaming.OnlineMonitor`'s."""
 
     def __init__(self, decider: Any, *, limits: np.ndarray | None = None,
-                 dead_channel_window: float = 1.0):
+                 dead_channel_window: float = 1.0, stride: float | None = None,
+                 resample: bool = False):
         from hexfdi.diagnosers.paper import PaperDecider
 
         self.decider = decider
         self.classes = tuple(int(k) for k in decider.classes)
         self._paper = isinstance(decider, PaperDecider)
         packed = decider.packed if self._paper else _carrier_of(decider)
-        self.monitor = OnlineMonitor(None, packed=packed, limits=limits,
-                                     dead_channel_window=dead_channel_window)
+        self.monitor = OnlineMonitor(None, stride=stride, packed=packed, limits=limits,
+                                     dead_channel_window=dead_channel_window,
+                                     resample=resample)
         self._nan_p = (math.nan,) * len(self.classes)
         decider.reset()
 

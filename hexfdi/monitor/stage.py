@@ -29,9 +29,16 @@ key-value metadata ``hexfdi.scenario`` (the record's scenario), ``hexfdi.units``
 ``monitor.plot``, a Fig. 11–13 style PNG ``<output stem>.png`` beside it (at most
 MAX_PLOT_ROWS decisions drawn, every k-th beyond: memory bounded whatever the log's length).
 
+Model (``monitor.model``): the paper's bundle (format hexfdi.monitor/1: a path or an MLflow
+reference, hexfdi.monitor.export.load_bundle), or a local ``model.json`` of another diagnoser
+(format hexfdi.diagnoser/1, written by ``hexfdi train model=<name>``): its windows are formed
+and checked exactly as the paper's (one-class carrier, hexfdi.diagnosers.stream) and each
+unflagged window is decided by the diagnoser, batch and stdin streaming alike.
+
 Public API::
 
     run(cfg) -> int
+    load_model(source, cfg) -> (model, packed)   a model.json bundle, or a diagnoser document
     read_input(cfg, packed) -> (t, X, meta, fs_in, t0)
     write_decisions(path, decisions, scenario, extra=None) -> None
     read_decisions(path) -> (decisions DataFrame, scenario dict)
@@ -300,7 +307,13 @@ def stream(cfg: Any, bundle: Any, lines: Iterable[str], out: TextIO,
     from hexfdi.monitor.batch import pack_bundle
     from hexfdi.monitor.streaming import OnlineMonitor
 
-    packed = pack_bundle(bundle)
+    diag = _is_diagnoser(bundle)
+    if diag:
+        from hexfdi.diagnosers.stream import DiagnoserMonitor, carrier
+
+        packed = carrier(bundle.channels, bundle.fs, bundle.window_s, bundle.stride_s)
+    else:
+        packed = pack_bundle(bundle)
     c = _contract(cfg, packed)
     it = iter(lines)
     header = next(it, None)
@@ -309,9 +322,14 @@ def stream(cfg: Any, bundle: Any, lines: Iterable[str], out: TextIO,
     names = [h.strip() for h in header.rstrip("\r\n").split(",")]
     contract.check_columns(names, c, "the CSV header on standard input")
     index = {n: i for i, n in enumerate(names)}
-    mon = OnlineMonitor(bundle, stride=float(cfg.features.stride),
-                        dead_channel_window=float(cfg.monitor.dead_channel_window),
-                        resample=c.resample != "false", packed=packed, limits=limits)
+    if diag:
+        mon = DiagnoserMonitor(bundle, stride=float(cfg.features.stride),
+                               dead_channel_window=float(cfg.monitor.dead_channel_window),
+                               resample=c.resample != "false", limits=limits)
+    else:
+        mon = OnlineMonitor(bundle, stride=float(cfg.features.stride),
+                            dead_channel_window=float(cfg.monitor.dead_channel_window),
+                            resample=c.resample != "false", packed=packed, limits=limits)
     decisions = []
     for line in it:
         if not line.strip():
@@ -332,6 +350,50 @@ def _no_decisions(cfg: Any, t: np.ndarray, packed: Any) -> ConfigError:
                        f"{fin.size} timed samples span {span:.6g} s, less than one "
                        f"{packed.window_s:g} s window of the model's {packed.fs:g} Hz grid "
                        "without a gap; no output written")
+
+
+def _diagnoser_document(path: Path) -> dict[str, Any] | None:
+    """The decoded JSON when ``path`` (a file or a folder holding model.json) is a diagnoser
+    bundle (format hexfdi.diagnoser/1), else None (left to load_bundle, whose errors apply)."""
+    from hexfdi.diagnosers.base import FORMAT
+
+    if path.is_dir():
+        path = path / "model.json"
+    if path.suffix.lower() != ".json" or not path.is_file():
+        return None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return doc if isinstance(doc, dict) and doc.get("format") == FORMAT else None
+
+
+def load_model(source: str, cfg: Any) -> tuple[Any, Any]:
+    """(model, packed): the paper's Bundle and its packed arrays, or a diagnoser's Decider and
+    the carrier that windows for it (module docstring). A malformed diagnoser bundle is one
+    ConfigError line naming the field."""
+    from hexfdi.monitor.batch import pack_bundle
+    from hexfdi.monitor.export import load_bundle
+
+    doc = _diagnoser_document(Path(str(source))) if str(source) else None
+    if doc is None:
+        bundle = load_bundle(str(source), cfg)
+        return bundle, pack_bundle(bundle)
+    from hexfdi import diagnosers
+    from hexfdi.diagnosers.stream import carrier
+
+    try:
+        dec = diagnosers.load(doc)
+    except ValueError as e:  # BundleError, or a class set the labels refuse
+        raise ConfigError(f"monitor.model = {str(source)!r} is not a valid diagnoser bundle: "
+                          f"{' '.join(str(e).split())[:200]}") from None
+    return dec, carrier(dec.channels, dec.fs, dec.window_s, dec.stride_s)
+
+
+def _is_diagnoser(model: Any) -> bool:
+    from hexfdi.models.bundle import Bundle
+
+    return model is not None and not isinstance(model, Bundle) and hasattr(model, "step")
 
 
 def decide_log(cfg: Any, bundle: Any, packed: Any, lim: Any
@@ -355,10 +417,17 @@ def decide_log(cfg: Any, bundle: Any, packed: Any, lim: Any
         info["resampled_from_hz"] = fs_in
         print(f"hexfdi monitor: input at {fs_in:.6g} Hz (median step) resampled to the model's "
               f"{packed.fs:g} Hz grid (monitor.resample={c.resample})")
+    diag = _is_diagnoser(bundle)
     decisions, means = decide_record(
-        bundle, t, X, fs=packed.fs if resampled else fs_in, stride=float(cfg.features.stride),
+        None if diag else bundle, t, X, fs=packed.fs if resampled else fs_in,
+        stride=float(cfg.features.stride),
         dead_channel_window=float(cfg.monitor.dead_channel_window), row_bits=row_bits,
         packed=packed, limits=lim, with_means=True)
+    if diag:  # the carrier's windows and flags, decided by the diagnoser
+        from hexfdi.diagnosers.stream import decide_windows
+
+        decisions = decide_windows(bundle, decisions["t"].to_numpy(np.float64), means,
+                                   decisions["flag"].astype(str).to_numpy())
     if len(decisions) == 0:
         raise _no_decisions(cfg, t, packed)
     if t0:
@@ -369,13 +438,10 @@ def decide_log(cfg: Any, bundle: Any, packed: Any, lim: Any
 def run(cfg: Any) -> int:
     """The ``monitor`` stage (module docstring)."""
     from hexfdi.monitor import plausibility
-    from hexfdi.monitor.batch import pack_bundle
-    from hexfdi.monitor.export import load_bundle
     mc = cfg.monitor
     if not str(mc.input):
         raise ConfigError("monitor.input is empty: give a Parquet/CSV/ULog log or '-' for stdin")
-    bundle = load_bundle(str(mc.model), cfg)
-    packed = pack_bundle(bundle)
+    bundle, packed = load_model(str(mc.model), cfg)
     c = _contract(cfg, packed)
     lim = plausibility.limits(cfg)
     stride = float(cfg.features.stride)
@@ -395,9 +461,11 @@ def run(cfg: Any) -> int:
                               f"{packed.window_s:g} s window was complete")
         if not str(mc.output):
             return 0
-        from hexfdi.monitor.streaming import OnlineMonitor
+        from hexfdi.monitor.streaming import OnlineMonitor, decisions_to_frame
 
-        df = OnlineMonitor(bundle, stride=stride, packed=packed).frame(ds)
+        df = (decisions_to_frame(ds, tuple(int(k) for k in bundle.classes))
+              if _is_diagnoser(bundle) else OnlineMonitor(bundle, stride=stride,
+                                                          packed=packed).frame(ds))
         write_decisions(mc.output, df, {"id": "stdin"}, info)
         return 0
     decisions, means, meta, extra = decide_log(cfg, bundle, packed, lim)

@@ -65,31 +65,11 @@ SWEEP = {"kofn": [{"kind": "k_of_n", "k": k, "n": n} for n in (1, 2, 3, 4, 5, 6)
 def window_streams(cfg: Any, ids: Sequence[str], channels: Sequence[str], fs: float,
                    window: float, stride: float) -> list[tuple[np.ndarray, np.ndarray,
                                                                np.ndarray, dict[str, Any]]]:
-    """(t_end, means, flags, scenario) of each record, windowed as the monitor stage does."""
-    from omegaconf import OmegaConf
+    """(t_end, means, flags, scenario) of each record, windowed as the monitor stage does
+    (hexfdi.diagnosers.stream.study_streams)."""
+    from hexfdi.diagnosers.stream import study_streams
 
-    from hexfdi.diagnosers.stream import carrier
-    from hexfdi.monitor import plausibility
-    from hexfdi.monitor.stage import decide_log
-
-    packed = carrier(channels, fs, window, stride)
-    lim = plausibility.limits(cfg)
-    out = []
-    for sid in ids:
-        path = Path(cfg.paths.sim_dir) / f"{sid}.parquet"
-        c = OmegaConf.merge(cfg, {"monitor": {"input": str(path), "plot": False}})
-        df, means, meta, _ = _quiet(decide_log, c, None, packed, lim)
-        out.append((df["t"].to_numpy(np.float64), np.asarray(means, dtype=np.float64),
-                    df["flag"].astype(str).to_numpy(), dict(meta)))
-    return out
-
-
-def _quiet(fn: Any, *args: Any) -> Any:
-    import contextlib
-    import io
-
-    with contextlib.redirect_stdout(io.StringIO()):
-        return fn(*args)
+    return study_streams(cfg, ids, channels, fs, window, stride)
 
 
 # ------------------------------------------------------------------------------------------
@@ -297,7 +277,27 @@ def _fmt(v: Any, d: int = 2) -> str:
     return f"{float(v):.{d}f}"
 
 
-def run(cfg: Any, methods: Sequence[str] | None = None) -> int:
+def merge_rows(new: pd.DataFrame, old: pd.DataFrame | None, order: Sequence[str]
+               ) -> pd.DataFrame:
+    """``new``'s rows replacing the same methods' rows of ``old`` (an earlier table.csv), in
+    registry order; rows of ``old`` without a ``computed_at`` keep an empty one."""
+    if old is None or old.empty:
+        return new.reset_index(drop=True)
+    keep = old[~old["method"].isin(new["method"])]
+    both = pd.concat([keep, new], ignore_index=True)
+    rank = {m: i for i, m in enumerate(order)}
+    both["computed_at"] = both.get("computed_at", pd.Series(index=both.index)).fillna("")
+    return both.sort_values("method", key=lambda c: c.map(lambda m: rank.get(m, len(rank))),
+                            kind="stable").reset_index(drop=True)
+
+
+def _digest(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha1(path.read_bytes()).hexdigest()[:8]
+
+
+def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> int:
     from hexfdi import diagnosers as registry
     from hexfdi import labels, tracking
     from hexfdi.config import ConfigError
@@ -329,8 +329,11 @@ def run(cfg: Any, methods: Sequence[str] | None = None) -> int:
     test = idx[idx["phase"] == "test"]
     train_ids = idx.loc[idx["phase"] == "train", "id"].tolist()
     window, stride, fs = paper.window_s, float(cfg.features.stride), paper.fs
-    log.info("windowing %d train and %d test records", len(train_ids), len(test))
-    tr_streams = window_streams(cfg, train_ids, paper.channels, fs, window, stride)
+    need_train = any(getattr(registry.get(m), "needs_streams", False) for m in methods)
+    log.info("windowing %d train and %d test records", len(train_ids) if need_train else 0,
+             len(test))
+    tr_streams = (window_streams(cfg, train_ids, paper.channels, fs, window, stride)
+                  if need_train else [])
     te_streams = window_streams(cfg, test["id"].tolist(), paper.channels, fs, window, stride)
     set_keys = test["set"].tolist()
     lim = plausibility.limits(cfg)
@@ -344,6 +347,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None) -> int:
                      window_s=window, stride_s=stride, fs=fs, seed=int(cfg.grid.seed),
                      train_records=tr_streams, cfg=cfg, paper=paper,
                      provenance={"study": study, "git_commit": tracking.git_commit()})
+    stamp = f"{tracking.git_commit()[:7]} features {_digest(Path(paths.features))}"
     rows, curves, docs, annotated = [], {}, {}, {}
     for m in methods:
         t0 = time.perf_counter()
@@ -366,6 +370,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None) -> int:
         row = {"method": m, **row, "us_per_decision": decision_cost(dec, t_probe, X_probe, lim),
                "model_bytes": len(text.encode()), "n_params": n_params(doc)}
         row.update(targets(row))
+        row["computed_at"] = stamp
         rows.append(row)
         curves[m] = calibration(a)
         docs[m] = doc
@@ -392,19 +397,38 @@ def run(cfg: Any, methods: Sequence[str] | None = None) -> int:
     paper_row = df[df["method"] == "paper"].iloc[0].to_dict() if "paper" in docs else None
 
     fig_dir.mkdir(parents=True, exist_ok=True)
-    _save(fig_reliability(curves), fig_dir / "reliability.png")
+    for m, c in curves.items():  # one per method, so that --only keeps the others' figures
+        _save(fig_reliability({m: c}), fig_dir / f"reliability_{m}.png")
+    if not only:
+        _save(fig_reliability(curves), fig_dir / "reliability.png")
     if sweep and paper_row:
         _save(fig_sequential(sweep, chosen, paper_row), fig_dir / "sequential.png")
     out.mkdir(parents=True, exist_ok=True)
+    if only:  # the other methods' rows, bundles and sweep of the earlier run, as they were
+        old = pd.read_csv(out / "table.csv") if (out / "table.csv").exists() else None
+        df = merge_rows(df, old, registry.names())
+        for m in df["method"]:
+            b = out / "bundles" / f"{m}.json"
+            if m not in docs and b.exists():
+                docs[m] = json.loads(b.read_text())
+        if not sweep and (out / "sweep.csv").exists():
+            sw = pd.read_csv(out / "sweep.csv")
+            sweep = {m: [{k: v for k, v in r.items() if k != "method" and not (
+                isinstance(v, float) and math.isnan(v))} for r in g.to_dict("records")]
+                for m, g in sw.groupby("method", sort=False)}
+    (out / "bundles").mkdir(parents=True, exist_ok=True)
+    for m in curves:
+        write_json_atomic(out / "bundles" / f"{m}.json", docs[m])
     csv = df.to_csv(index=False, float_format="%.6g")
     _write(out / "table.csv", csv)
     seconds = time.perf_counter() - t_start
     _write(out / "README.md", readme(df, docs, sweep, study, seconds, len(test),
-                                     len(train_ids)))
-    _write(out / "sweep.csv", pd.DataFrame([{"method": m, **p} for m, ps in sweep.items()
-                                            for p in ps]).to_csv(index=False,
-                                                                 float_format="%.6g"))
-    _track(cfg, df, docs, res_dir, out)
+                                     len(train_ids), stamp))
+    if sweep:
+        _write(out / "sweep.csv", pd.DataFrame([{"method": m, **p} for m, ps in sweep.items()
+                                                for p in ps]).to_csv(index=False,
+                                                                     float_format="%.6g"))
+    _track(cfg, df[df["method"].isin(list(curves))], docs, res_dir, out)
     print(f"hexfdi report.diagnosers: {len(df)} methods on {len(test)} test records in "
           f"{seconds:.0f} s -> {out}")
     return 0
@@ -461,13 +485,21 @@ def _track(cfg: Any, df: pd.DataFrame, docs: Mapping[str, Any], res_dir: Path,
 
 
 def readme(df: pd.DataFrame, docs: Mapping[str, Any], sweep: Mapping[str, Any], study: str,
-           seconds: float, n_test: int, n_train: int) -> str:
+           seconds: float, n_test: int, n_train: int, stamp: str = "") -> str:
     key = ["method", "false_alarm_pct", "false_alarms_per_hour", "quantification_pct",
            "quant_held_pct", "err_mean", "err_std", "det_mean", "det_max", "n_undetected",
            "ci_mean", "ci_max", "ece_pct", "us_per_decision", "model_bytes"]
     sets = [c for c in df.columns if c.startswith("cls_")]
     lines = [f"# Diagnosers compared on the `{study}` study", "",
-             GENERATED_NOTE.format(n_test=n_test, n_train=n_train, seconds=seconds), "",
+             GENERATED_NOTE.format(n_test=n_test, n_train=n_train, seconds=seconds), ""]
+    if "computed_at" in df.columns and (df["computed_at"].fillna("") != stamp).any():
+        cur = df.loc[df["computed_at"] == stamp, "method"].tolist()
+        lines += [f"**Rows of different runs** (`--only`): {', '.join(cur)} computed now "
+                  f"(`{stamp}`: commit, sha1 of the feature table); the others are kept from "
+                  "an earlier run (`computed_at` in `table.csv`; empty: before the column "
+                  "existed) and may be on other records: compare rows only within one stamp.",
+                  ""]
+    lines += [
              "## Key figures (test grid)", "",
              "| " + " | ".join(key) + " |", "|" + "---|" * len(key)]
     for r in df.to_dict("records"):
@@ -500,11 +532,11 @@ def readme(df: pd.DataFrame, docs: Mapping[str, Any], sweep: Mapping[str, Any], 
         sel = fit.get("selection")
         if sel and m in ("quad", "huber"):
             picks = [s for s in sel if "degree" in s]
-            lines.append(f"- `{m}`: validation RMSE by degree " + "; ".join(
+            lines.append(f"- `{m}`: held-out-degradation-level RMSE by degree " + "; ".join(
                 f"r{s['rotor']} d{s['degree']}: {100 * s['val_rmse']:.2f} %" for s in picks))
             cov = [s for s in sel if "level" in s]
             if cov:
-                lines.append(f"- `{m}`: validation coverage by level " + "; ".join(
+                lines.append(f"- `{m}`: held-out-level coverage by level a " + "; ".join(
                     f"r{s['rotor']} a={s['level']:g}: {100 * s['val_coverage']:.1f} %"
                     for s in cov))
     if sweep:
@@ -529,17 +561,17 @@ LEFT_OUT = """## How to use, and what is left out
 
 - **Interface.** A diagnoser is classifier -> rule -> quantifier on the window means
   (`hexfdi/diagnosers/base.py`); a method is one module in `hexfdi/diagnosers/` plus
-  `conf/diagnosers/<name>.yaml`, registered in `hexfdi.diagnosers.REGISTRY`. Batch
+  `conf/model/<name>.yaml`, registered in `hexfdi.diagnosers.REGISTRY`. Batch
   (`hexfdi.diagnosers.stream.decide_record`) and streaming (`DiagnoserMonitor`) call the same
   per-window step on the monitor's own windows and checks, so they agree bit for bit
   (`tests/diagnosers/test_contract.py`). `model=paper` (`conf/model/paper.yaml`; `default.yaml`
-  is its alias, the composed config and its hash are unchanged) is the train stage's model.json
-  and the monitor's fused kernel: nothing of the default study moves.
-- **Selecting another method in the stages** (`hexfdi train model=mlp`) needs two schema fields
-  in `hexfdi/config.py`, which this change could not edit: `ModelConfig.name: str = "paper"` and
-  `ModelConfig.params: dict[str, Any] = {}`. Until then `model=<name>` other than paper/default
-  stops with exit 2 (`model.name` is not a key of the schema) and the methods run through this
-  report, which reads `conf/diagnosers/<name>.yaml` itself (`hexfdi.diagnosers.method_config`).
+  is its alias) is the train stage's model.json and the monitor's fused kernel.
+- **Selecting a method in the stages**: `hexfdi train model=<name>` fits it on the study's
+  feature table and writes its bundle as `model.json` (format `hexfdi.diagnoser/1`);
+  `hexfdi monitor` decides with it (batch and stdin streaming), so
+  `snakemake all --config 'overrides=[model=kofn]' study=<s>` gives that method's Table 4.
+  An unknown name is one line, exit 2. This report fits every method itself on the default
+  study's table (same code: `hexfdi.train.fit_diagnoser` is the stage's).
 - **Left out: local + remote fusion.** The records do carry IMU (`acc_*`, `gyro_*`) and boom-tip
   accelerometer channels, so it needs no new simulation, but the monitor's input contract and
   plausibility checks (`hexfdi/monitor/contract.py`, `plausibility.py`) are strain-only (an
@@ -571,13 +603,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     args = list(sys.argv[1:] if argv is None else argv)
-    methods = None
-    if args and args[0].startswith("--methods="):
+    methods, only = None, False
+    if args and args[0].startswith(("--methods=", "--only=")):
+        only = args[0].startswith("--only=")
         methods = [m for m in args.pop(0).split("=", 1)[1].split(",") if m]
     try:
+        from hexfdi import diagnosers as registry
+
+        for m in methods or ():
+            registry.get(m)  # an unknown name: one line, exit 2, before any work
         cfg = compose(["grid=table1", *args] if not any(a.startswith("grid=") for a in args)
                       else args)
-        return run(cfg, methods)
+        return run(cfg, methods, only)
     except (ConfigError, BundleError) as e:
         print(f"hexfdi report.diagnosers: error: {e}", file=sys.stderr)
         return 2

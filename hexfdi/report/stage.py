@@ -155,16 +155,13 @@ def figure_decisions(study: Study, cfg: Any, model_path: str | os.PathLike) -> l
 
     from hexfdi.monitor import plausibility
     from hexfdi.monitor import stage as mstage
-    from hexfdi.monitor.batch import pack_bundle
-    from hexfdi.monitor.export import load_bundle
 
     rows = [r for r in study.index.to_dict("records")
             if r["phase"] == "figure" and r["id"] not in study.decisions
             and (study.sim_dir / f"{r['id']}.parquet").exists()]
     if not rows or not Path(model_path).exists():
         return []
-    bundle = load_bundle(str(model_path), cfg)
-    packed = pack_bundle(bundle)
+    bundle, packed = mstage.load_model(str(model_path), cfg)  # any diagnoser (model=<name>)
     lim = plausibility.limits(cfg)
     added = []
     for r in rows:

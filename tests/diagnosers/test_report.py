@@ -64,3 +64,22 @@ def test_n_params_counts_the_fitted_numbers_of_a_bundle():
            "rule": {"kind": "cusum", "h": 2.0, "clip": 5.0},
            "quantifier": {"kind": "poly", "rotors": {"1": {"beta": [0, 1], "s2": 0.1}}}}
     assert rd.n_params(doc) == 2 + 2 + 6 + 3 + 2 + 3
+
+
+def test_only_replaces_the_rerun_rows_and_keeps_the_others_in_registry_order():
+    old = pd.DataFrame({"method": ["paper", "kofn", "quad"], "err_mean": [1.0, 2.0, 3.0]})
+    new = pd.DataFrame({"method": ["quad", "paper"], "err_mean": [9.0, 8.0],
+                        "computed_at": ["abc features 1", "abc features 1"]})
+    got = rd.merge_rows(new, old, ["paper", "kofn", "quad"])
+    assert got["method"].tolist() == ["paper", "kofn", "quad"]
+    assert got["err_mean"].tolist() == [8.0, 2.0, 9.0]
+    assert got["computed_at"].tolist() == ["abc features 1", "", "abc features 1"]
+    text = rd.readme(got.assign(quantification_pct=1.0, quant_held_pct=1.0, false_alarm_pct=0.0,
+                                false_alarms_per_hour=0.0, err_std=0.0, det_mean=0.1,
+                                det_max=0.2, n_undetected=0, ci_mean=1.0, ci_max=1.0,
+                                ece_pct=0.1, us_per_decision=1.0, model_bytes=1,
+                                **{"cls_rotor1/modeled": 99.0, "cls_gust5/unmodeled": 99.0},
+                                meets_classification=False, meets_gusts=False,
+                                meets_quantification=False, meets_detection=True),
+                     {}, {}, "default", 1.0, 3, 2, "abc features 1")
+    assert "Rows of different runs" in text and "paper, quad computed now" in text

@@ -274,8 +274,8 @@ CODE = {
     "simulate": _code_hash("sim", "io.py"),
     "scenarios": _code_hash("scenarios.py"),
     "features": _code_hash("features.py", "io.py"),
-    "train": _code_hash("train.py", "models", "tracking.py"),
-    "monitor": _code_hash("monitor", "features.py", "models", "io.py"),
+    "train": _code_hash("train.py", "models", "diagnosers", "tracking.py"),
+    "monitor": _code_hash("monitor", "features.py", "models", "diagnosers", "io.py"),
     "report": _code_hash("report", "monitor", "tracking.py"),
 }
 
