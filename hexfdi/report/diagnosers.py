@@ -572,11 +572,13 @@ LEFT_OUT = """## How to use, and what is left out
   `snakemake all --config 'overrides=[model=kofn]' study=<s>` gives that method's Table 4.
   An unknown name is one line, exit 2. This report fits every method itself on the default
   study's table (same code: `hexfdi.train.fit_diagnoser` is the stage's).
-- **Left out: local + remote fusion.** The records do carry IMU (`acc_*`, `gyro_*`) and boom-tip
-  accelerometer channels, so it needs no new simulation, but the monitor's input contract and
-  plausibility checks (`hexfdi/monitor/contract.py`, `plausibility.py`) are strain-only (an
-  accelerometer's −9.8 m/s² is an out-of-range strain to them): it needs per-channel-kind checks
-  first, which did not fit this session.
+- **Local + remote fusion, measured apart** (`python -m hexfdi.diagnosers.fusion`,
+  `fusion.md`/`fusion.csv`): the paper's perceptron on strains (local), IMU (remote), both, and
+  boom-tip accelerations, window classification per health kind. They are not yet rows of
+  this table: the monitor's input contract and plausibility checks
+  (`hexfdi/monitor/contract.py`, `plausibility.py`) are strain-only (an accelerometer's
+  −9.8 m/s² is an out-of-range strain to them), so a stage-selectable fusion diagnoser needs
+  per-channel-kind checks first.
 - **Left out: the 7-class problem** (rotors 3–5 simulated in an extra grid with Table 1's
   levels) and **training-set augmentation** with extra gust scenarios: both need new
   simulations, and this session had no CPU for them. The class set supports it

@@ -1,0 +1,162 @@
+"""Local + remote fusion (issue 14, variant 2), measured: does the paper's classifier do better on
+the boom strains (local), on the IMU (remote), on both, or on the boom-tip accelerometers?
+
+``python -m hexfdi.diagnosers.fusion [overrides]`` (default study ``default``) reads every train
+and test record of the study, forms the disjoint 1 s windows of the training table
+(hexfdi.features.record_windows, straddling windows dropped) for each feature set, trains the
+paper's perceptron on each (``model.perceptron`` settings, balanced windows, 50:25:25 stratified
+split, early stopping: exactly the train stage's recipe) and writes the share of correctly
+classified test windows per health kind to ``<paths.reports>/diagnosers/fusion.csv`` and
+``fusion.md``.
+
+Feature sets (window means; ``tip_std`` adds window standard deviations):
+- ``local``: ``strain_out_1..6`` (the paper);
+- ``remote``: IMU specific force ``acc_x acc_y acc_z``, rates ``gyro_p gyro_q gyro_r`` and the
+  attitude ``phi theta``;
+- ``both``: local + remote;
+- ``tip``: boom-tip vertical accelerations ``tip_acc_z_1..6``, window means and standard
+  deviations (a mean acceleration carries little about a boom's static load, its vibration
+  may).
+
+Simplifications, stated: (1) the attitude is the simulator's truth (``phi``, ``theta``), not an
+estimate with its own errors, so ``remote`` is if anything flattered; (2) the figure is per
+disjoint window, not Table 4's decisions every 0.1 s with the monitor's checks: the monitor's
+input contract and plausibility checks are strain-only, so these sets are not yet diagnosers
+the stages can select (a ``model=<name>`` for them needs per-channel-kind checks first);
+(3) one fit per set, no hyper-parameter (the paper's settings).
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+log = logging.getLogger("hexfdi.diagnosers.fusion")
+STRAIN = tuple(f"strain_out_{i}" for i in range(1, 7))
+IMU = ("acc_x", "acc_y", "acc_z", "gyro_p", "gyro_q", "gyro_r", "phi", "theta")
+TIP = tuple(f"tip_acc_z_{i}" for i in range(1, 7))
+SETS: Mapping[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # (means of, stds of)
+    "local": (STRAIN, ()),
+    "remote": (IMU, ()),
+    "both": (STRAIN + IMU, ()),
+    "tip": (TIP, TIP),
+}
+
+
+def windows(df: pd.DataFrame, meta: Mapping[str, Any], window: float) -> pd.DataFrame:
+    """Disjoint labelled windows of one record with the mean of every channel any set uses and
+    the standard deviation (``std_<ch>``) of the tip channels."""
+    from hexfdi.features import record_windows
+
+    chans = tuple(dict.fromkeys(STRAIN + IMU + TIP))
+    out = record_windows(df, meta, window=window, channels=chans)
+    sq = df[list(TIP)].to_numpy(np.float64) ** 2
+    d2 = pd.DataFrame(sq, columns=[f"sq_{c}" for c in TIP])
+    d2["t"] = df["t"].to_numpy()
+    w2 = record_windows(d2, meta, window=window, channels=tuple(f"sq_{c}" for c in TIP))
+    for c in TIP:
+        var = w2[f"mean_sq_{c}"].to_numpy() - out[f"mean_{c}"].to_numpy() ** 2
+        out[f"std_{c}"] = np.sqrt(np.maximum(var, 0.0))
+    return out
+
+
+def columns(name: str) -> list[str]:
+    means, stds = SETS[name]
+    return [f"mean_{c}" for c in means] + [f"std_{c}" for c in stds]
+
+
+def fit_and_score(train: pd.DataFrame, test: pd.DataFrame, cfg: Any, name: str
+                  ) -> dict[str, Any]:
+    """Train the paper's perceptron on set ``name`` (train stage recipe) and score its window
+    classification % on ``test`` per health kind (healthy, gust, fault) and overall."""
+    from hexfdi import labels
+    from hexfdi.features import balance
+    from hexfdi.models import perceptron as pmod
+
+    cols = columns(name)
+    classes = labels.from_config(cfg).classes
+    tr = train.sort_values(["scenario_id", "t_end"], kind="stable").reset_index(drop=True)
+    bal = tr[balance(tr["label"].to_numpy(), int(cfg.grid.seed))]
+    X, y = bal[cols].to_numpy(np.float64), bal["label"].to_numpy(np.int64)
+    pc = cfg.model.perceptron
+    split = pmod.stratified_split(y, list(pc.split), int(pc.seed))
+    res = pmod.train_perceptron(X[split.learn], y[split.learn], X[split.val], y[split.val], pc,
+                                classes, tuple(cols))
+    pred = pmod.predict_labels(res, test[cols].to_numpy(np.float64))
+    ok = pred == test["label"].to_numpy(np.int64)
+    kind = test["health"].astype(str).map(lambda h: "fault" if h.startswith("rotor") else h)
+    row = {"set": name, "n_inputs": len(cols), "epochs": int(res.epochs),
+           "cls_all": 100.0 * float(ok.mean())}
+    for k in ("healthy", "gust", "fault"):
+        m = (kind == k).to_numpy()
+        row[f"cls_{k}"] = 100.0 * float(ok[m].mean()) if m.any() else float("nan")
+    fa = (kind != "fault").to_numpy()
+    row["false_alarm_pct"] = 100.0 * float((pred[fa] != 0).mean()) if fa.any() else float("nan")
+    return row
+
+
+def run(cfg: Any, sets: Sequence[str] = tuple(SETS)) -> pd.DataFrame:
+    from hexfdi.atomic import atomic_path
+    from hexfdi.io import read_record
+
+    t0 = time.perf_counter()
+    idx = pd.read_parquet(cfg.paths.index)
+    idx = idx[idx["phase"].isin(["train", "test"])]
+    parts: dict[str, list[pd.DataFrame]] = {"train": [], "test": []}
+    for r in idx.to_dict("records"):
+        df, meta = read_record(Path(cfg.paths.sim_dir) / f"{r['id']}.parquet",
+                               columns=["t", *dict.fromkeys(STRAIN + IMU + TIP)])
+        parts[str(r["phase"])].append(windows(df, meta, float(cfg.features.window)))
+    train, test = (pd.concat(parts[k], ignore_index=True) for k in ("train", "test"))
+    log.info("windows: %d train, %d test (%.0f s)", len(train), len(test),
+             time.perf_counter() - t0)
+    table = pd.DataFrame([fit_and_score(train, test, cfg, s) for s in sets])
+    out = Path(cfg.paths.reports) / "diagnosers"
+    out.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out / "fusion.csv") as tmp:
+        Path(tmp).write_text(table.to_csv(index=False, float_format="%.6g"), encoding="utf-8")
+    seconds = time.perf_counter() - t0
+    lines = ["# Local vs remote signals (the paper's perceptron on each feature set)", "",
+             f"`python -m hexfdi.diagnosers.fusion` on the `{cfg.study}` study ({len(train)} "
+             f"training and {len(test)} test windows, disjoint 1 s, {seconds:.0f} s). Window "
+             "classification % per health kind of the test records; simplifications in "
+             "`hexfdi/diagnosers/fusion.py`.", "",
+             "| set | inputs | all | healthy | gust | fault | false alarm % (healthy+gust) |",
+             "|---|---|---|---|---|---|---|"]
+    for r in table.to_dict("records"):
+        lines.append(f"| {r['set']} | {r['n_inputs']} | {r['cls_all']:.2f} | "
+                     f"{r['cls_healthy']:.2f} | {r['cls_gust']:.2f} | {r['cls_fault']:.2f} | "
+                     f"{r['false_alarm_pct']:.2f} |")
+    with atomic_path(out / "fusion.md") as tmp:
+        Path(tmp).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    print("\n".join(lines))
+    return table
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from hexfdi.config import ConfigError, compose
+
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    args = list(sys.argv[1:] if argv is None else argv)
+    try:
+        cfg = compose(["grid=table1", *args] if not any(a.startswith("grid=") for a in args)
+                      else args)
+        if not Path(cfg.paths.index).exists():
+            raise ConfigError(f"paths.index = {str(cfg.paths.index)!r} does not exist (run the "
+                              "study first)")
+        run(cfg)
+        return 0
+    except ConfigError as e:
+        print(f"hexfdi diagnosers.fusion: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
