@@ -1,5 +1,7 @@
-"""Every registered diagnoser beats chance on the smoke grid's simulated flights (slow: it
-simulates the grid's 15 scenarios in-process, a few seconds once numba's cache is warm)."""
+"""Every registered diagnoser beats chance (1/K of the decisions: 25 % for the paper's four
+classes) on the smoke grid's simulated flights (slow: it simulates the grid's 15 scenarios
+in-process, a few seconds once numba's cache is warm); each method with the params of its
+conf/model/<name>.yaml, as ``hexfdi train model=<name>`` fits it."""
 
 from __future__ import annotations
 
@@ -57,4 +59,5 @@ def test_each_variant_beats_chance_on_the_smoke_grid(smoke):
         _, summary = metrics.evaluate([(stream.decide_windows(dec, *s[:3]), s[3])
                                        for s in test_streams])
         share = float(summary["classification_strict_pct"].iloc[0])
-        assert share > 100.0 / len(dec.classes), f"{name}: {share:.1f} %"
+        chance = 100.0 / len(dec.classes)  # 25 % for the paper's 4 classes
+        assert share > chance, f"{name}: {share:.1f} % is not above chance ({chance:.0f} %)"
