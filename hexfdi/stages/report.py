@@ -94,8 +94,6 @@ def figure_decisions(study: Study, cfg: Any, model_path: str | os.PathLike,
 
     from hexfdi.monitor import plausibility
     from hexfdi.monitor import stage as mstage
-    from hexfdi.monitor.batch import pack_bundle
-    from hexfdi.stages.bundles import load_bundle
 
     sdir = Path(sim_dir)
     rows = [r for r in study.index.to_dict("records")
@@ -103,8 +101,7 @@ def figure_decisions(study: Study, cfg: Any, model_path: str | os.PathLike,
             and study.has_record(r["id"])]
     if not rows or not Path(model_path).exists():
         return []
-    bundle = load_bundle(str(model_path), cfg)
-    packed = pack_bundle(bundle)
+    bundle, packed = mstage.load_model(str(model_path), cfg)  # any diagnoser (model=<name>)
     lim = plausibility.limits(cfg)
     added = []
     for r in rows:
