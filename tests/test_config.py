@@ -34,12 +34,24 @@ def test_gust_magnitude_override_as_written():
     assert cfg.sim.gust.magnitude == 10.0
 
 
+# a vehicle with fewer rotors than the paper's class set and Table 1 grid name (rotors 1, 2, 6)
+# needs a class set and a grid of its own rotors: composed alone it is a one-line error
+NEEDS_OWN_CLASS_SET = {("vehicle", "quadcopter_x")}
+
+
 @pytest.mark.parametrize("group", sorted(SIM_GROUPS))
 def test_every_sim_group_option_composes(group):
     for option in group_options(f"sim/{group}"):
+        if (group, option) in NEEDS_OWN_CLASS_SET:
+            continue
         for form in (f"sim/{group}={option}", f"sim.{group}={option}"):
             cfg = compose([form])
             assert cfg.sim[group] is not None
+
+
+def test_a_quadcopter_with_the_hexacopter_rotor_numbers_is_a_one_line_error():
+    with pytest.raises(ConfigError, match=r"rotors(\[2\])? = 6 is outside the allowed range"):
+        compose(["sim/vehicle=quadcopter_x"])
 
 
 @pytest.mark.parametrize("group", sorted(TOP_GROUPS))
