@@ -16,7 +16,8 @@ from collections.abc import Sequence
 
 # name: (module:function, one-line help). A stage whose module is absent is not listed.
 STAGES: dict[str, tuple[str, str]] = {
-    "simulate": ("hexfdi.stages.simulate:run", "simulate one scenario, write paths.output (Parquet)"),
+    "simulate": ("hexfdi.stages.simulate:run",
+                 "simulate one scenario, write paths.output (Parquet)"),
     "scenarios": ("hexfdi.stages.scenarios:run", "expand a grid into the study's scenario index"),
     "features": ("hexfdi.features:run", "build the training feature table from simulated records"),
     "train": ("hexfdi.train:run", "train the perceptron and the Scheffé regressions (MLflow)"),

@@ -63,7 +63,7 @@ def test_a_users_numba_target_wins():
 
 def test_the_compiled_sources_are_the_modules_with_numba_kernels():
     names = {p.relative_to(PKG).as_posix() for p in hexfdi.compiled_sources()}
-    assert {"sim/model.py", "sim/rotor.py", "sim/inflow.py", "monitor/batch.py"} <= names
+    assert {"sim/loop.py", "sim/rotor.py", "sim/inflow.py", "monitor/batch.py"} <= names
     assert not names & {"cli.py", "config.py", "stages/report.py", "report/analysis.py",
                         "sim/simulate.py"}
     for p in hexfdi.compiled_sources():

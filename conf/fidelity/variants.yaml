@@ -24,7 +24,7 @@ variants:
   - name: baseline
     hypothesis: 0
     overrides: [sim.boom.tip_loads=all]
-    description: today's defaults (turbulence length scales from the wingspan, ground-speed loops, scheduled LQR); hub loads on the booms (the defaults before H5)
+    description: the defaults before the H5 decision (turbulence length scales from the altitude and wingspan, ground-speed loops, scheduled LQR, hub loads on the booms)
   - name: h1-length-0p6096
     hypothesis: 1
     overrides: [sim.boom.tip_loads=all, sim.turbulence.scale_length_override=0.6096]

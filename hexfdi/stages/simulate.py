@@ -58,6 +58,12 @@ _IMPORT_RE = re.compile(r"^[ \t]*(?:from[ \t]+(hexfdi[\w.]*)[ \t]+import[ \t]+(\
                         r"|import[ \t]+(hexfdi[\w.]*))", re.MULTILINE)
 
 
+# config.validate imports the diagnoser registry (lazily) only to check model.name; the design
+# reads the sim section alone, so the diagnosers and what they import (train, features) stay out
+# of its key: editing a diagnoser does not redesign the controller
+_NOT_READ_BY_THE_DESIGN = ("hexfdi.diagnosers",)
+
+
 def design_sources() -> list[Path]:
     """The source files the design is computed from: hexfdi/sim/controller.py and every hexfdi
     module it imports, transitively, with their parent packages (the static import graph,
@@ -68,7 +74,7 @@ def design_sources() -> list[Path]:
     while todo:
         name = todo.pop()
         f = _module_file(name)
-        if f is None or name in seen:
+        if f is None or name in seen or name.startswith(_NOT_READ_BY_THE_DESIGN):
             continue
         seen[name] = f
         for m in _IMPORT_RE.finditer(f.read_text(encoding="utf-8")):

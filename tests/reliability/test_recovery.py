@@ -184,7 +184,7 @@ def test_design_key_follows_the_source_of_the_design(monkeypatch):
     assert {"sim/controller.py", "sim/quasi_steady.py", "sim/trim.py", "sim/rotor.py",
             "sim/inflow.py", "sim/airframe.py", "config.py"} <= names
     assert "stages/report.py" not in names and "report/analysis.py" not in names
-    assert "train.py" not in names
+    assert "train.py" not in names and not any(n.startswith("diagnosers/") for n in names)
     sim = sim_params(compose([]))
     key = stage.design_cache_key(sim)
     monkeypatch.setattr(stage, "_SOURCE_HASH", ["0" * 64])  # as if any of those files changed

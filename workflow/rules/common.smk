@@ -299,7 +299,7 @@ def _section_hash(*sections):
 
 
 CODE = {
-    "simulate": _code_hash("sim", "io.py"),
+    "simulate": _code_hash("sim", "stages/simulate.py", "io.py"),
     "scenarios": _code_hash("scenarios.py", "stages/scenarios.py", "stages/compose.py"),
     "features": _code_hash("features.py", "io.py"),
     "train": _code_hash("train.py", "models", "diagnosers", "tracking.py"),
