@@ -84,7 +84,8 @@ LO_N_JAC = 10  # steps between refreshes of the inflow Jacobian (Rosenbrock-W)
 LO_VEL_AIR = 11
 # 1: the booms carry the rotor thrust alone (sim.boom.tip_loads = thrust): the in-plane rotor
 # forces and the hub moments still act on the rigid body but not in the boom generalised forces
-# (the strain); 0 (all, the default): every rotor load bends the boom.
+# (the strain), the default (conf/fidelity/decisions.md H5); 0 (all): every rotor load bends
+# the boom.
 LO_BOOM_THRUST = 12
 N_LO = 13
 METHOD_RK4, METHOD_ROSW = 0, 1
