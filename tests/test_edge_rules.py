@@ -8,10 +8,13 @@ edge (hexfdi.stages) either. The sim rule is tests/test_import_rules.py.
 
 from __future__ import annotations
 
-import ast
+import sys
 from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _imports import imported_modules  # noqa: E402
 
 PACKAGE = Path(__file__).resolve().parents[1] / "hexfdi"
 
@@ -24,22 +27,6 @@ CLEAN = ("report", "scenarios.py", "monitor/export.py")  # the readers moved to 
 # stand-alone studies inside report/ with their own main()/run() that read and write their own
 # files (owned by other work; each must still violate, so the list cannot go stale silently)
 NOT_YET = ("report/diagnosers.py", "report/fidelity.py")
-
-
-def imported_modules(source: str) -> list[tuple[int, str]]:
-    """(line, absolute module name) of every import in ``source``; ``from hexfdi import x``
-    counts as importing ``hexfdi.x``, ``from hydra._internal.x import y`` as its module."""
-    out = []
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Import):
-            out += [(node.lineno, a.name) for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            mod = "." * node.level + (node.module or "")
-            if mod == "hexfdi":
-                out += [(node.lineno, f"hexfdi.{a.name}") for a in node.names]
-            else:
-                out.append((node.lineno, mod))
-    return out
 
 
 def edge_rule_violations(source: str) -> list[str]:

@@ -9,11 +9,13 @@ no MLflow, no Hydra, no disk caches (hexfdi.atomic); those live in hexfdi/stages
 
 from __future__ import annotations
 
-import ast
 import sys
 from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _imports import imported_modules  # noqa: E402
 
 PACKAGE = Path(__file__).resolve().parents[1] / "hexfdi"
 
@@ -22,22 +24,6 @@ SIM_HEXFDI = ("hexfdi.config", "hexfdi.sim")
 # standard-library modules whose job is file, archive, database or process I/O
 IO_STDLIB = {"zipfile", "tarfile", "shutil", "tempfile", "pickle", "shelve", "sqlite3", "dbm",
              "subprocess", "socket", "urllib", "http", "ftplib", "gzip", "bz2", "lzma", "csv"}
-
-
-def imported_modules(source: str) -> list[tuple[int, str]]:
-    """(line, absolute module name) of every import in ``source`` (relative imports resolved
-    against nothing: hexfdi uses absolute imports only, a relative one is reported as '.x')."""
-    out = []
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Import):
-            out += [(node.lineno, a.name) for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            mod = "." * node.level + (node.module or "")
-            if mod == "hexfdi":  # `from hexfdi import atomic`: the submodule is imported
-                out += [(node.lineno, f"hexfdi.{a.name}") for a in node.names]
-            else:
-                out.append((node.lineno, mod))
-    return out
 
 
 def sim_rule_violations(source: str) -> list[str]:
