@@ -210,3 +210,12 @@ def test_adopt_from_must_be_a_plain_study_name(tmp_path):
     assert res.returncode != 0
     assert "--config adopt_from = '../x' is not a plain name" in res.stdout + res.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_adopt_from_a_study_without_records_is_a_one_line_error(tmp_path):
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "--directory",
+           str(tmp_path), "-n", "-j1", "adopt_records", "--config", *BASE, "adopt_from=nosuch"]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert res.returncode != 0
+    assert "--config adopt_from = 'nosuch': no study records in results/nosuch/sim/" \
+        in res.stdout + res.stderr

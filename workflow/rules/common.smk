@@ -94,6 +94,11 @@ try:
 except ConfigError as _e:
     raise ValueError(f"hexfdi configuration: {_e}") from None
 P = CFG.paths
+if config["adopt_from"] and not Path(f"{P.results}/{config['adopt_from']}/sim").is_dir():
+    # an absent donor study would adopt nothing and say so only in passing
+    raise ValueError(f"--config adopt_from = {config['adopt_from']!r}: no study records in "
+                     f"{P.results}/{config['adopt_from']}/sim/ (give the name of a study that "
+                     "has simulated)")
 SCENARIOS = expand_grid(CFG.grid)
 if not SCENARIOS:
     raise ValueError(f"grid '{CFG.grid.name}' has no scenarios")
