@@ -169,7 +169,7 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     f_cg = trim.loads.force_b / af.mass
     Q0 = np.zeros(boom.N_DM * layout.n_booms)
     loads0 = np.ascontiguousarray(trim.loads.rotor_loads)
-    thrust_only = getattr(sim.boom, "tip_loads", "all") == "thrust"
+    thrust_only = sim.boom.tip_loads == "thrust"  # the config always carries it (H5: default)
     if thrust_only:
         loads0 = np.ascontiguousarray(np.where(np.arange(loads0.shape[1]) == 2, loads0, 0.0))
     boom.boom_generalised_forces(loads0, f_cg, np.zeros(3),
