@@ -24,7 +24,8 @@ has set wins:
   a precaution, not a measurement (this machine has none); switching numpy's AVX2 loops off as
   well left the records bit-identical.
   These two act only if numpy is not imported yet (the CLI, the workflow's jobs and the tests'
-  conftest import hexfdi first).
+  conftest import hexfdi first); ``blas_pin_problems`` tells afterwards whether they took, and
+  a simulation warns when they did not.
 - ``NUMBA_CACHE_DIR`` keyed by the sources of the modules that hold compiled kernels and by the
   target settings above (see ``_numba_cache_dir``).
 """
@@ -111,3 +112,21 @@ if platform.machine().lower() in ("x86_64", "amd64"):
         os.environ.setdefault(_var, _value)
 # after the target variables: they are part of the key
 os.environ.setdefault("NUMBA_CACHE_DIR", _numba_cache_dir())
+
+
+def blas_pin_problems() -> list[str]:
+    """The loaded OpenBLAS libraries that do not run the kernels ``OPENBLAS_CORETYPE`` names,
+    one line each; empty when the pin took (or nothing is pinned).
+
+    OpenBLAS reads the variable once, when numpy or scipy loads it: a script that imports numpy
+    before hexfdi gets the host's kernels, and after a rotor loss its records differed from the
+    pinned ones by up to 2.4 rad/s of rotor speed (README, "Reproducibility")."""
+    want = os.environ.get("OPENBLAS_CORETYPE", "")
+    if not want:
+        return []
+    from threadpoolctl import threadpool_info
+
+    return [f"{Path(i.get('filepath', '?')).name} runs its {i.get('architecture')} kernels, "
+            f"not OPENBLAS_CORETYPE={want} (numpy was imported before hexfdi)"
+            for i in threadpool_info() if i.get("internal_api") == "openblas"
+            and str(i.get("architecture", "")).lower() != want.lower()]

@@ -3,7 +3,7 @@ those inside functions included).
 
 hexfdi/sim is pure physics: it imports the standard library (minus the modules that do file or
 process I/O), numpy, scipy, numba, pandas (``simulate`` returns a DataFrame), hexfdi.config and
-itself — no record I/O (hexfdi.io, pyarrow), no metadata or study logic (hexfdi.scenarios),
+itself (and threadpoolctl, to pin the design's BLAS threads) — no record I/O (hexfdi.io, pyarrow), no metadata or study logic (hexfdi.scenarios),
 no MLflow, no Hydra, no disk caches (hexfdi.atomic); those live in hexfdi/stages (issue 15).
 """
 
@@ -19,7 +19,8 @@ from _imports import imported_modules  # noqa: E402
 
 PACKAGE = Path(__file__).resolve().parents[1] / "hexfdi"
 
-SIM_THIRD_PARTY = {"numpy", "scipy", "numba", "pandas"}
+# threadpoolctl: the controller design pins its BLAS thread count (a numerical setting, no I/O)
+SIM_THIRD_PARTY = {"numpy", "scipy", "numba", "pandas", "threadpoolctl"}
 SIM_HEXFDI = ("hexfdi.config", "hexfdi.sim")
 # standard-library modules whose job is file, archive, database or process I/O
 IO_STDLIB = {"zipfile", "tarfile", "shutil", "tempfile", "pickle", "shelve", "sqlite3", "dbm",
@@ -31,7 +32,9 @@ def sim_rule_violations(source: str) -> list[str]:
     bad = []
     for line, mod in imported_modules(source):
         top = mod.split(".")[0]
-        if top == "hexfdi":
+        if mod == "hexfdi":  # the package root: the numeric pins (hexfdi/__init__.py)
+            ok = True
+        elif top == "hexfdi":
             ok = any(mod == p or mod.startswith(p + ".") for p in SIM_HEXFDI)
         elif top == "__future__":
             ok = True

@@ -3,6 +3,7 @@ cache, and whatever vector width the compiling CPU offers (issue 18 "Reproducibi
 
 import json
 import os
+import platform
 import subprocess
 import sys
 
@@ -85,6 +86,75 @@ def test_the_controller_design_cache_key_follows_the_blas_and_numpy_settings(mon
     monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
     assert stage.design_cache_key(sim) != k0
 
+
+
+DESIGN_SNIPPET = """
+import hashlib
+import hexfdi
+from hexfdi.config import compose, sim_params
+from hexfdi.sim import controller
+s = controller.design(sim_params(compose([])))
+print(hashlib.sha256(s.K.tobytes() + s.x_trim.tobytes() + s.c_trim.tobytes()).hexdigest())
+"""
+
+
+def test_the_controller_design_is_the_same_whatever_the_blas_thread_count():
+    """OpenBLAS with 2 threads gave gains up to 6.8e-13 away from 1 thread's (and 67 µε in
+    the records after a rotor loss): the design pins its BLAS threads, so a 1-core CI job, a
+    2-core laptop and a Snakemake ``threads: 1`` job fly the same controller."""
+    digests = []
+    for n in ("1", "2"):
+        env = dict(os.environ, OPENBLAS_NUM_THREADS=n, OMP_NUM_THREADS=n)
+        proc = subprocess.run([sys.executable, "-c", DESIGN_SNIPPET], env=env,
+                              capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        digests.append(proc.stdout.strip().splitlines()[-1])
+    assert digests[0] == digests[1]
+
+
+def test_the_controller_design_cache_key_follows_the_design_blas_thread_count(monkeypatch):
+    """Designs cached before the thread count was pinned (2 threads on a 2-core machine) must
+    not be loaded as if they were the pinned design."""
+    from hexfdi.config import compose, sim_params
+    from hexfdi.sim import controller
+    from hexfdi.stages import simulate as stage
+
+    sim = sim_params(compose([]))
+    k0 = stage.design_cache_key(sim)
+    monkeypatch.setattr(controller, "DESIGN_BLAS_THREADS", 2)
+    assert stage.design_cache_key(sim) != k0
+
+
+PIN_SNIPPET = """
+import json, sys
+if sys.argv[1] == "numpy-first":
+    import numpy  # noqa: F401
+import hexfdi
+import numpy  # noqa: F401, E402 (loads OpenBLAS in the hexfdi-first order too)
+from threadpoolctl import threadpool_info
+print(json.dumps({"problems": hexfdi.blas_pin_problems(),
+                  "arch": [i.get("architecture") for i in threadpool_info()
+                           if i.get("internal_api") == "openblas"]}))
+"""
+
+
+def _pin_report(order):
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
+    proc = subprocess.run([sys.executable, "-c", PIN_SNIPPET, order], env=env,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64"),
+                    reason="OPENBLAS_CORETYPE is pinned on x86-64 only")
+def test_numpy_imported_before_hexfdi_is_reported_as_an_unpinned_blas():
+    first = _pin_report("hexfdi-first")
+    assert first["problems"] == [] and set(first["arch"]) == {"Nehalem"}
+    late = _pin_report("numpy-first")
+    if set(late["arch"]) == {"Nehalem"}:
+        pytest.skip("this CPU's own OpenBLAS kernels are the Nehalem ones")
+    assert late["problems"] and all("imported before hexfdi" in p for p in late["problems"])
 
 # -------------------------------------------------------------------------------------------
 # record keys: the layout fields (hexfdi/sim/layout.py) keep today's configs' hashes and keys

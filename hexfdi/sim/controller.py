@@ -101,6 +101,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import scipy.linalg as sla
 from numba import njit
+from threadpoolctl import threadpool_limits
 
 from hexfdi.config import ConfigError
 from hexfdi.sim.airframe import AP_TAU, MIX_UNREALISED, MIX_YAW_REDUCED
@@ -404,14 +405,25 @@ def design_key(sim) -> str:
     return hashlib.sha1(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+# The design runs with this many BLAS threads whatever the machine or OPENBLAS_NUM_THREADS says:
+# designed with 1 thread instead of 2, the scheduled gains K moved by up to 6.8e-13 (2-core
+# development machine, 2026-12-17), and after a complete rotor loss that grew to 67 µε in the
+# records; 1 is what a Snakemake ``threads: 1`` job sets, so the committed records keep their
+# design (tests/test_reproducibility.py)
+DESIGN_BLAS_THREADS = 1
+
+
 def design(sim) -> Schedule:
     """Design the scheduled controller of a ``SimConfig`` for its vehicle layout (no cache):
     at every (sim.controller.schedule_speeds × schedule_weights) on the quasi-steady model."""
     c = sim.controller
     Q, R = weights(q_weights=list(c.q_weights), r_weights=list(c.r_weights))
-    return design_schedule_for(lambda wgt: QuasiSteadyVehicle(sim, wgt), list(c.schedule_speeds),
-                               list(c.schedule_weights) or [sim.flight.weight], Q, R,
-                               design=str(getattr(c, "design", "lqr")))
+    # one BLAS thread (DESIGN_BLAS_THREADS): OpenBLAS's results depend on its thread count
+    with threadpool_limits(limits=DESIGN_BLAS_THREADS, user_api="blas"):
+        return design_schedule_for(lambda wgt: QuasiSteadyVehicle(sim, wgt),
+                                   list(c.schedule_speeds),
+                                   list(c.schedule_weights) or [sim.flight.weight], Q, R,
+                                   design=str(c.design))
 
 
 def design_schedule(sim, designer=None) -> Schedule:

@@ -26,11 +26,13 @@ next to the record as ``<stem>.full.parquet``.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
+import hexfdi
 from hexfdi.config import ConfigError, SimConfig, sim_params
 from hexfdi.sim import boom, pack, state
 from hexfdi.sim.airframe import AP_G
@@ -143,6 +145,9 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
     """
     sim, sid = _as_sim(cfg)
     sid = scenario_id or sid or "adhoc"
+    for problem in hexfdi.blas_pin_problems():  # the record may differ in its last bits
+        warnings.warn(f"hexfdi simulate: {problem}; import hexfdi first for reproducible "
+                      "records", RuntimeWarning, stacklevel=2)
     with compile_progress(run_loop):  # a line on stderr while numba compiles (cold)
         mp = pack.pack_model(sim, sid, schedule=schedule)
         rec, full, (code, step, idx, value) = pack.run_pack(mp)

@@ -8,10 +8,11 @@ schedules on disk are the stage's business (tests/test_import_rules.py).
 Design cache: ``$HEXFDI_CACHE`` (default ~/.cache/hexfdi) holds ``controller-<key>.npz``. The
 key hashes the configuration the design reads (``controller.design_key``: sim.vehicle,
 sim.rotor, sim.controller), the source of every hexfdi module the design imports
-(``design_sources``), and the BLAS/numpy settings of hexfdi/__init__.py (a design from other
-OpenBLAS kernels moved the records by up to 4·10⁻¹⁷ strain). A file is used only if it carries
-this key and its content checksum matches (``schedule_checksum``); a stale, corrupt or edited
-file is redesigned and replaced, atomically.
+(``design_sources``), the BLAS/numpy settings of hexfdi/__init__.py (a design from other
+OpenBLAS kernels moved the records by up to 4·10⁻¹⁷ strain) and the design's BLAS thread count
+(``controller.DESIGN_BLAS_THREADS``; files written before it was pinned carry another key).
+A file is used only if it carries this key and its content checksum matches
+(``schedule_checksum``); a stale, corrupt or edited file is redesigned and replaced, atomically.
 """
 
 from __future__ import annotations
@@ -106,7 +107,8 @@ def source_hash() -> str:
 def design_cache_key(sim) -> str:
     """The disk-cache key of ``sim``'s design (module docstring)."""
     parts = {"design": controller.design_key(sim), "source": source_hash(),
-             "libraries": {v: os.environ.get(v, "") for v in sorted(hexfdi.X86_64_DEFAULTS)}}
+             "libraries": {v: os.environ.get(v, "") for v in sorted(hexfdi.X86_64_DEFAULTS)},
+             "blas_threads": controller.DESIGN_BLAS_THREADS}
     return hashlib.sha1(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:16]
 
 
