@@ -33,6 +33,7 @@ REGISTRY = {
     "cusum": "hexfdi.diagnosers.sequential",
     "quad": "hexfdi.diagnosers.quantifiers",
     "huber": "hexfdi.diagnosers.quantifiers",
+    "allocation": "hexfdi.diagnosers.allocation",
 }
 
 

@@ -353,7 +353,26 @@ class PolyHetero:
         return {"beta": self.beta.tolist(), "lo": self.lo.tolist(), "hi": self.hi.tolist()}
 
 
-QUANTIFIERS = {"poly": Poly, "poly_hetero": PolyHetero}
+X_ALLOCATION_MIN = -0.5  # x below this (healthy-looking windows) is clipped: z stays finite
+
+
+def allocation_degradation(x: float) -> float:
+    """z(x): the degradation a steady hovering hexacopter shows as normalised strain x, the
+    inverse of x(d) = 2(1 − r²)/(2 + r²), r = 2(1 − d)/(2 − d) (derivation and its assumptions:
+    hexfdi/diagnosers/allocation.py). x is clipped to [X_ALLOCATION_MIN, 1]."""
+    x = min(max(float(x), X_ALLOCATION_MIN), 1.0)
+    r = math.sqrt(2.0 * (1.0 - x) / (2.0 + x))  # r = Ω_k/Ω_other, from x = 1 − 3r²/(r² + 2)
+    return 2.0 * (1.0 - r) / (2.0 - r)  # d from r = 2(1 − d)/(2 − d)
+
+
+class PolyAllocation(Poly):
+    """The paper's line and Scheffé band fitted in z = allocation_degradation(x), not in x."""
+
+    def __call__(self, x: float) -> tuple[float, float, float]:
+        return super().__call__(allocation_degradation(x))
+
+
+QUANTIFIERS = {"poly": Poly, "poly_hetero": PolyHetero, "poly_allocation": PolyAllocation}
 
 
 # ------------------------------------------------------------------------------------------
