@@ -306,11 +306,25 @@ class GridConfig:
     overrides: list[str] = field(default_factory=list)
 
 
+def strain_channels(n_rotors: Any) -> list[str]:
+    """``strain_out_1`` … ``strain_out_<n_rotors>``: one out-of-plane root strain per boom."""
+    return [f"strain_out_{i}" for i in range(1, int(n_rotors) + 1)]
+
+
+# features.channels follows the vehicle: an octocopter's features hold its eight booms (the
+# value resolves to the same list as before for the hexacopter, so no hash moved)
+if not OmegaConf.has_resolver("hexfdi.strain_channels"):
+    OmegaConf.register_new_resolver("hexfdi.strain_channels", strain_channels)
+STRAIN_CHANNELS_OF_VEHICLE = "${hexfdi.strain_channels:${sim.vehicle.n_rotors}}"
+
+
 @dataclass
 class FeaturesConfig:
     window: float = 1.0  # s
     stride: float = 0.1  # s, monitoring stride (training windows are disjoint: stride = window)
-    channels: list[str] = field(default_factory=lambda: [f"strain_out_{i}" for i in range(1, 7)])
+    # the out-of-plane root strain of every boom of the vehicle (strain_out_1..n_rotors), or the
+    # columns listed
+    channels: list[str] = STRAIN_CHANNELS_OF_VEHICLE  # type: ignore[assignment]
     statistic: str = "mean"
     balance: bool = True
     drop_straddling: bool = True
@@ -1119,6 +1133,9 @@ def validate(cfg: DictConfig) -> None:
     _choice("model.regression.interval", rc.interval, ("observation", "curve"))
     for j, k in enumerate(rc.rotors):
         _range(f"model.regression.rotors[{j}]", k, 1, cfg.sim.vehicle.n_rotors)
+        if f"strain_out_{k}" not in fe.channels:  # x of fault class k reads its own boom
+            raise ConfigError(f"model.regression.rotors[{j}] = {k} needs strain_out_{k} in "
+                              f"features.channels = {list(fe.channels)}")
     for j, blk in enumerate(cfg.grid.blocks):
         key = f"grid.blocks[{j}]"
         _choice(f"{key}.phase", blk.phase, ("train", "test", "figure"))

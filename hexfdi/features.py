@@ -177,7 +177,18 @@ def label_windows(t_end: np.ndarray, window: float, meta: Mapping[str, Any],
     return label, keep
 
 
-FEATURE_COLUMNS = tuple(f"mean_{c}" for c in DEFAULT_CHANNELS)
+def feature_columns(channels: Sequence[str]) -> tuple[str, ...]:
+    """The feature-table columns of ``channels``: their window means, ``mean_<channel>``."""
+    return tuple(f"mean_{c}" for c in channels)
+
+
+def table_channels(table: pd.DataFrame) -> tuple[str, ...]:
+    """The channels whose window means a feature table holds (its ``mean_*`` columns, in
+    column order: the order ``features.channels`` gave them)."""
+    return tuple(c[len("mean_"):] for c in table.columns if str(c).startswith("mean_"))
+
+
+FEATURE_COLUMNS = feature_columns(DEFAULT_CHANNELS)  # the hexacopter's six booms
 
 
 def record_windows(df: pd.DataFrame, meta: Mapping[str, Any], *, window: float = 1.0,

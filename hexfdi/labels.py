@@ -23,6 +23,11 @@ Public API::
     health_string(label) -> str      'healthy' or 'rotor<k>'
     prob_column(label) -> str        'p_healthy' or 'p_rotor<k>'
     class_name(label) -> str         'healthy' or 'rotor k' (plots, tables)
+    plot_style(label) -> (marker, colour)
+                                     the paper's markers for healthy and rotors 1, 2, 6 (§IV.A),
+                                     a square in a cycled colour for any other rotor
+    prob_column_class(column) -> int | None
+                                     the class of a 'p_<health>' decision column (None otherwise)
 
 Label 0 is healthy; label k > 0 is "rotor k degraded". A gust record is healthy: the gust is a
 disturbance, not a fault class (mission.md §3).
@@ -52,6 +57,28 @@ def health_string(label: int) -> str:
 def prob_column(label: int) -> str:
     """Name of the probability column of a class in the monitor decisions."""
     return "p_" + health_string(label)
+
+
+# paper §IV.A: + green healthy, * / o / x for rotor 1 / 2 / 6
+PAPER_PLOT_STYLE = {0: ("+", "tab:green"), 1: ("*", "tab:red"), 2: ("o", "tab:blue"),
+                    6: ("x", "darkviolet")}
+
+
+def plot_style(label: int) -> tuple[str, str]:
+    """(matplotlib marker, colour) of a class in every plot (report and monitor alike)."""
+    k = int(label)
+    return PAPER_PLOT_STYLE.get(k, ("s", f"C{k % 10}"))
+
+
+def prob_column_class(column: str) -> int | None:
+    """The class whose probability a decision column holds ('p_rotor3' -> 3, 'p_healthy' -> 0),
+    None for any other column."""
+    if not column.startswith("p_"):
+        return None
+    try:
+        return parse_health(column[2:])
+    except ValueError:
+        return None
 
 
 def class_name(label: int) -> str:

@@ -43,7 +43,7 @@ import pandas as pd
 
 from hexfdi import labels
 from hexfdi.atomic import atomic_path
-from hexfdi.features import DEFAULT_CHANNELS, FEATURE_COLUMNS, class_counts
+from hexfdi.features import class_counts, feature_columns
 from hexfdi.models import bundle as bundle_mod
 from hexfdi.models import perceptron as pmod
 from hexfdi.models import regression as rmod
@@ -60,8 +60,9 @@ class TrainOutputs:
     figures: dict[str, Any] = field(default_factory=dict)  # file name -> matplotlib Figure
 
 
-def _check_table(table: pd.DataFrame, cs: labels.ClassSet = labels.PAPER) -> None:
-    need = ["label", "degradation", *FEATURE_COLUMNS]
+def _check_table(table: pd.DataFrame, cs: labels.ClassSet = labels.PAPER,
+                 channels: tuple[str, ...] = ()) -> None:
+    need = ["label", "degradation", *feature_columns(channels)]
     missing = [c for c in need if c not in table.columns]
     if missing:
         raise ValueError(f"feature table lacks columns {missing}")
@@ -73,18 +74,19 @@ def train_models(table: pd.DataFrame, cfg: Any, provenance: dict[str, Any] | Non
     """Everything the stage computes, without I/O (``cfg``: the composed config)."""
     cs = labels.from_config(cfg)
     classes = cs.classes
-    _check_table(table, cs)
+    channels = tuple(str(c) for c in cfg.features.channels)
+    _check_table(table, cs, channels)
     pc, rc = cfg.model.perceptron, cfg.model.regression
     bal = table[table["balanced"]] if "balanced" in table.columns else table
     present = sorted(int(c) for c in bal["label"].unique())
     if present != list(classes):
         raise ValueError(f"feature table: the classifier needs every class {list(classes)}, "
                          f"found {present}")
-    X = bal[list(FEATURE_COLUMNS)].to_numpy(np.float64)
+    X = bal[list(feature_columns(channels))].to_numpy(np.float64)
     y = bal["label"].to_numpy(np.int64)
     split = pmod.stratified_split(y, list(pc.split), int(pc.seed))
     result = pmod.train_perceptron(X[split.learn], y[split.learn], X[split.val], y[split.val],
-                                   pc, classes, DEFAULT_CHANNELS)
+                                   pc, classes, channels)
     acc = {}
     for name, idx in (("learn", split.learn), ("val", split.val), ("test", split.test)):
         acc[name] = float(np.mean(pmod.predict_labels(result, X[idx]) == y[idx]))
@@ -93,7 +95,7 @@ def train_models(table: pd.DataFrame, cfg: Any, provenance: dict[str, Any] | Non
     fits = rmod.fit_regressions(table, list(rc.rotors), float(rc.alpha), str(rc.interval),
                                 bool(rc.simultaneous))
     b = bundle_mod.Bundle(
-        classes=classes, channels=DEFAULT_CHANNELS, window_s=float(cfg.features.window),
+        classes=classes, channels=channels, window_s=float(cfg.features.window),
         stride_s=float(cfg.features.stride), fs=float(cfg.sim.sensors.fs),
         mean=result.scaler.mean.copy(), scale=result.scaler.scale.copy(), weight=result.weight,
         bias=result.bias, regressions={k: rmod.to_bundle(f) for k, f in fits.items()},

@@ -54,12 +54,17 @@ def test_a_quadcopter_with_the_hexacopter_rotor_numbers_is_a_one_line_error():
         compose(["sim/vehicle=quadcopter_x"])
 
 
+# a grid of another vehicle's rotors composes with that vehicle and its class set (its header)
+NEEDS_OWN_VEHICLE = {("grid", "smoke_octocopter"): [
+    "sim/vehicle=octocopter", "model.regression.rotors=[1,2,3,4,5,6,7,8]"]}
+
+
 @pytest.mark.parametrize("group", sorted(TOP_GROUPS))
 def test_every_top_group_option_composes(group):
     options = group_options(group)
     assert options, f"conf/{group}/ has no options"
     for option in options:
-        compose([f"{group}={option}"])
+        compose([f"{group}={option}", *NEEDS_OWN_VEHICLE.get((group, option), [])])
 
 
 @pytest.mark.parametrize(

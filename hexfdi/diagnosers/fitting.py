@@ -21,7 +21,7 @@ import pandas as pd
 import scipy.stats
 
 from hexfdi import labels
-from hexfdi.features import FEATURE_COLUMNS
+from hexfdi.features import FEATURE_COLUMNS, feature_columns, table_channels
 
 VAL_FRACTION = 0.25
 CHANNELS = tuple(c[len("mean_"):] for c in FEATURE_COLUMNS)
@@ -47,7 +47,8 @@ def scenario_split(table: pd.DataFrame, seed: int = 0, fraction: float = VAL_FRA
 
 def xy(table: pd.DataFrame, balanced: bool = True) -> tuple[np.ndarray, np.ndarray]:
     sel = table[table["balanced"]] if balanced and "balanced" in table.columns else table
-    return (sel[list(FEATURE_COLUMNS)].to_numpy(np.float64), sel["label"].to_numpy(np.int64))
+    cols = list(feature_columns(table_channels(table)))  # every boom the table holds
+    return (sel[cols].to_numpy(np.float64), sel["label"].to_numpy(np.int64))
 
 
 def class_index(y: np.ndarray, cs: labels.ClassSet) -> np.ndarray:

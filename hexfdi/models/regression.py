@@ -29,7 +29,7 @@ import scipy.stats
 import statsmodels.api as sm
 
 from hexfdi.config import ConfigError
-from hexfdi.features import FEATURE_COLUMNS
+from hexfdi.features import feature_columns, table_channels
 from hexfdi.models import bundle as bundle_mod
 
 # paper values (mission.md §3), for the report beside ours
@@ -101,10 +101,12 @@ def fit_rotor(x: Any, y: Any, rotor: int, alpha: float = 0.05, interval: str = "
 
 
 def rotor_inputs(table: pd.DataFrame, rotor: int) -> tuple[np.ndarray, np.ndarray]:
-    """(x, y) of rotor k from the feature table: its fault windows (label == k)."""
+    """(x, y) of rotor k from the feature table: its fault windows (label == k); μ_ε is the
+    mean over every boom the table holds (``features.channels``)."""
     rows = table[table["label"] == rotor]
-    W = rows[list(FEATURE_COLUMNS)].to_numpy(np.float64)
-    x = bundle_mod.normalised_strain(W, rotor, tuple(c[len("mean_"):] for c in FEATURE_COLUMNS))
+    channels = table_channels(table)
+    W = rows[list(feature_columns(channels))].to_numpy(np.float64)
+    x = bundle_mod.normalised_strain(W, rotor, channels)
     return x, rows["degradation"].to_numpy(np.float64)
 
 

@@ -62,13 +62,10 @@ from hexfdi.atomic import atomic_path
 from hexfdi.config import ConfigError
 from hexfdi.names import monitor_default_output
 
-UNITS = {"t": "s", "label": "class (0 healthy, else rotor; -1 withheld)", "p_healthy": "1",
-         "p_rotor1": "1", "p_rotor2": "1", "p_rotor6": "1", "d_hat": "fraction",
-         "d_low": "fraction", "d_high": "fraction", "flag": "reason code"}
+UNITS = {"t": "s", "label": "class (0 healthy, else rotor; -1 withheld)", "d_hat": "fraction",
+         "d_low": "fraction", "d_high": "fraction", "flag": "reason code"}  # p_<class>: "1"
 KEY_MONITOR = "hexfdi.monitor"
 MAX_PLOT_ROWS = 20_000  # decisions drawn at most (every k-th beyond): the plot's memory bound
-CLASS_STYLE = {0: ("+", "tab:green", "healthy"), 1: ("*", "tab:red", "rotor 1"),
-               2: ("o", "tab:blue", "rotor 2"), 6: ("x", "tab:purple", "rotor 6")}
 
 
 # ------------------------------------------------------------------------------------------
@@ -147,8 +144,8 @@ def write_decisions(path: str | os.PathLike, decisions: pd.DataFrame,
     tbl = tbl.cast(tbl.schema.set(i_flag, pa.field("flag", pa.string())))
     meta = dict(tbl.schema.metadata or {})  # keep the pandas key
     meta[KEY_SCENARIO.encode()] = _dumps(dict(scenario))
-    units = {k: v for k, v in UNITS.items() if not k.startswith("p_") or k in df.columns}
-    units.update({c: "1" for c in df.columns if str(c).startswith("p_")})  # any class set
+    units = {str(c): UNITS.get(str(c), "1") for c in df.columns
+             if str(c) in UNITS or str(c).startswith("p_")}
     meta[KEY_UNITS.encode()] = _dumps(units)
     meta[KEY_MONITOR.encode()] = _dumps(dict(extra or {}))
     atomic_write_table(path, tbl.replace_schema_metadata(meta))
@@ -199,10 +196,10 @@ def plot_decisions(path: str | os.PathLike, decisions: pd.DataFrame,
     t = decisions["t"].to_numpy(np.float64)
     label = decisions["label"].to_numpy(np.int64)
     flag = decisions["flag"].astype(str).to_numpy()
-    from hexfdi.labels import class_name, prob_column
+    from hexfdi.labels import class_name, plot_style, prob_column
 
-    for k in sorted(set(label[label >= 0].tolist()) | set(CLASS_STYLE)):
-        marker, color, name = CLASS_STYLE.get(k, ("s", f"C{k % 10}", class_name(k)))
+    for k in sorted(set(label[label >= 0].tolist())):
+        (marker, color), name = plot_style(k), class_name(k)
         sel = (label == k) & (flag == "")
         if sel.any() and prob_column(k) in decisions.columns:
             ax_c.plot(t[sel], decisions[prob_column(k)].to_numpy()[sel], marker, color=color, ms=5,

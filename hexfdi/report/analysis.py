@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hexfdi import labels
 from hexfdi.config import ConfigError
 from hexfdi.report import figures as fg
 from hexfdi.report import table4 as t4
@@ -262,9 +263,18 @@ def monitor_trace(study: Study, r: Mapping[str, Any], window: float, stride: flo
                           detection=det, events=gust_events(r, meta))
 
 
+def confusion_classes(annotated: pd.DataFrame) -> list[int]:
+    """The paper's classes and every other class the decisions hold, true or decided (a study
+    with every rotor a class, another vehicle), in label order."""
+    if annotated.empty:
+        return list(fg.CLASSES)
+    return sorted({*fg.CLASSES, *(int(v) for v in annotated["true_label"].unique()),
+                   *(int(v) for v in annotated["label"].unique() if int(v) >= 0)})
+
+
 def confusion_counts(annotated: pd.DataFrame) -> tuple[np.ndarray, int]:
-    """Counts[true, decided] over the classes (0, 1, 2, 6) and the number of withheld decisions."""
-    classes = list(fg.CLASSES)
+    """Counts[true, decided] over ``confusion_classes`` and the number of withheld decisions."""
+    classes = confusion_classes(annotated)
     counts = np.zeros((len(classes), len(classes)), dtype=np.int64)
     if annotated.empty:
         return counts, 0
@@ -345,11 +355,11 @@ def why(study: Study, scored: t4.Scored, s: t4.ScenarioScore, window: float = 1.
         t = w["t"].to_numpy(np.float64)
         chosen = w["label"].astype(int).value_counts()
         k = int(chosen.index[0])
-        pcol = fg.PROB_COLUMNS.get(k)
+        pcol = labels.prob_column(k)
         p = float(w.loc[w["label"] == k, pcol].mean()) if pcol in w.columns else math.nan
         span = f"at {t[0]:.1f} s" if t.size == 1 else f"in {t.min():.1f}–{t.max():.1f} s"
         parts.append(f"{int(wrong.sum())} wrong decision{'s' if t.size > 1 else ''} {span}, "
-                     f"{'mostly ' if len(chosen) > 1 else ''}'{fg.CLASS_NAMES.get(k, k)}' "
+                     f"{'mostly ' if len(chosen) > 1 else ''}'{labels.class_name(k)}' "
                      f"({int(chosen.iloc[0])}, mean P = {p:.2f})")
         onset = onset_of(row, meta)
         ev = gust_events(row, meta)

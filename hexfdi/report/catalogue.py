@@ -29,6 +29,7 @@ from hexfdi.report.analysis import (
     Save,
     Study,
     conditions,
+    confusion_classes,
     confusion_counts,
     find,
     gust_events,
@@ -307,7 +308,7 @@ def _confusion_caption(scored: t4.Scored) -> str:
 
 def _confusion_data(scored: t4.Scored) -> Any:
     counts, _ = confusion_counts(scored.annotated)
-    return counts if counts.sum() else None
+    return (counts, confusion_classes(scored.annotated)) if counts.sum() else None
 
 
 def _detection_data(scored: t4.Scored) -> pd.DataFrame | None:
@@ -332,7 +333,7 @@ def _dhat_data(scored: t4.Scored) -> pd.DataFrame | None:
 
 SUMMARY_FIGURES: tuple[SummaryEntry, ...] = (
     SummaryEntry("confusion_matrix", "Confusion matrix", _confusion_caption, _confusion_data,
-                 lambda counts: fg.fig_confusion(counts, title="All test decisions"),
+                 lambda data: fg.fig_confusion(*data, title="All test decisions"),
                  "no test decisions"),
     SummaryEntry("detection_time", "Detection time",
                  lambda _: "Detection time of every fault test scenario by rotor and degradation "

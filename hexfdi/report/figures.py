@@ -29,17 +29,8 @@ from hexfdi import labels  # noqa: E402
 
 MICRO = 1e6  # strain -> µε
 PCT = 100.0  # fraction -> %
-STRAIN_COLUMNS = tuple(f"strain_out_{i}" for i in range(1, 7))
+STRAIN_COLUMNS = tuple(f"strain_out_{i}" for i in range(1, 7))  # the hexacopter's booms
 CLASSES = labels.PAPER.classes  # the default class set (hexfdi.labels)
-CLASS_NAMES = {k: labels.class_name(k) for k in labels.every_rotor(6).classes}
-CLASS_STYLE = {  # paper §IV.A: + green healthy, * / o / x for rotor 1 / 2 / 6
-    0: ("+", "tab:green"),
-    1: ("*", "tab:red"),
-    2: ("o", "tab:blue"),
-    6: ("x", "darkviolet"),
-}
-PROB_COLUMNS = {k: labels.prob_column(k) for k in labels.every_rotor(6).classes}
-BOOM_COLORS = tuple(f"C{i}" for i in range(6))
 DETECTION_LIMIT_S = 0.3  # paper §IV.B: "the maximum time to detect a fault is 0.3 s"
 
 
@@ -68,7 +59,7 @@ class MonitorTrace:
 def _boom_lines(ax, record: pd.DataFrame, columns: Sequence[str], t: np.ndarray) -> None:
     for j, col in enumerate(columns):
         if col in record.columns:
-            ax.plot(t, record[col].to_numpy(np.float64) * MICRO, color=BOOM_COLORS[j % 6],
+            ax.plot(t, record[col].to_numpy(np.float64) * MICRO, color=f"C{j % 10}",
                     lw=0.9, label=f"boom {col.rsplit('_', 1)[-1]}")
 
 
@@ -115,17 +106,17 @@ def _decision_panel(ax, tr: MonitorTrace) -> None:
     if tr.onset is not None and tr.true_d is not None:
         ax.hlines(tr.true_d * PCT, tr.onset, max(t.max(initial=tr.onset), tr.onset), color="0.5",
                   lw=2.0, alpha=0.7, label=f"true d = {tr.true_d * PCT:g} %")
-    for k in CLASSES:
+    for k in sorted({0, *(int(v) for v in np.unique(label[~withheld]))}):
         sel = (label == k) & ~withheld
         if not sel.any():
             continue
-        marker, color = CLASS_STYLE[k]
+        marker, color = labels.plot_style(k)
         y = np.where(np.isfinite(d_hat[sel]), d_hat[sel], 0.0) if k else np.zeros(sel.sum())
         if k:
             ok = np.isfinite(lo[sel]) & np.isfinite(hi[sel])
             ax.vlines(t[sel][ok], lo[sel][ok], hi[sel][ok], color=color, lw=0.8, alpha=0.6)
         ax.plot(t[sel], y, ls="none", marker=marker, color=color, ms=5, mfc="none",
-                label=CLASS_NAMES[k] + ("" if k == 0 else " (d̂, 95 % interval)"))
+                label=labels.class_name(k) + ("" if k == 0 else " (d̂, 95 % interval)"))
     if withheld.any():
         ax.plot(t[withheld], np.zeros(withheld.sum()), ls="none", marker=".", color="0.6",
                 label=f"withheld ({', '.join(sorted(set(flag[withheld])))})")
@@ -168,10 +159,11 @@ def fig_diagnostic(trace: MonitorTrace) -> Figure:
     _window_panel(axes[0], trace)
     dec = trace.decisions
     t = dec["t"].to_numpy(np.float64)
-    for k, col in PROB_COLUMNS.items():
-        if col in dec.columns:
-            axes[1].plot(t, dec[col].to_numpy(np.float64), color=CLASS_STYLE[k][1], lw=1.0,
-                         label=f"P({CLASS_NAMES[k]})")
+    for col in dec.columns:
+        k = labels.prob_column_class(str(col))
+        if k is not None:
+            axes[1].plot(t, dec[col].to_numpy(np.float64), color=labels.plot_style(k)[1],
+                         lw=1.0, label=f"P({labels.class_name(k)})")
     axes[1].axhline(0.5, color="0.5", lw=0.8, ls=":")
     if trace.onset is not None:
         _events(axes[1], [trace.onset], "k")
@@ -218,7 +210,7 @@ def fig_confusion(counts: np.ndarray, classes: Sequence[int] = CLASSES, title: s
         share = np.where(rows > 0, counts / np.maximum(rows, 1) * PCT, np.nan)
     fig, ax = plt.subplots(figsize=(5.6, 4.8), constrained_layout=True)
     im = ax.imshow(share, cmap="Blues", vmin=0, vmax=100)
-    names = [CLASS_NAMES[k] for k in classes]
+    names = [labels.class_name(k) for k in classes]
     ax.set_xticks(range(len(classes)), names)
     ax.set_yticks(range(len(classes)), names)
     ax.set_xlabel("decided class")
@@ -246,7 +238,7 @@ def fig_detection(det: pd.DataFrame, title: str = "") -> Figure:
     top = max(float(np.nanmax(det["detection_time"], initial=0.0)), DETECTION_LIMIT_S) + 0.15
     for r in rotors:
         sub = det[det["rotor"] == r]
-        marker, color = CLASS_STYLE.get(r, ("s", "k"))
+        marker, color = labels.plot_style(r)
         x = sub["degradation"].to_numpy(np.float64) * PCT + offsets[r]
         y = sub["detection_time"].to_numpy(np.float64)
         ok = np.isfinite(y)
@@ -280,7 +272,7 @@ def fig_dhat(points: pd.DataFrame, title: str = "") -> Figure:
     rng = np.random.default_rng(0)  # jitter only, for legibility
     for ax, r in zip(axes.flat, rotors, strict=False):
         sub = points[points["rotor"] == r]
-        marker, color = CLASS_STYLE.get(r, ("s", "k"))
+        marker, color = labels.plot_style(r)
         d = sub["d_true"].to_numpy(np.float64) * PCT
         ax.plot(d + rng.uniform(-1.2, 1.2, d.size), sub["d_hat"].to_numpy(np.float64) * PCT,
                 ls="none", marker=".", ms=2, color=color, alpha=0.15, label="decisions")
