@@ -1117,9 +1117,9 @@ def validate(cfg: DictConfig) -> None:
     _range("monitor.spike_z", mw.spike_z, 3.0, None)
     _range("monitor.stuck_noise_fraction", mw.stuck_noise_fraction, 0.0, 1.0)
     _range("monitor.dead_channel_window", mw.dead_channel_window, 0.0, None, lo_open=True, unit="s")
-    from hexfdi.diagnosers import REGISTRY as DIAGNOSERS  # lazy: it imports this module
+    from hexfdi.diagnosers import names as diagnosers  # lazy: it imports this module
 
-    _choice("model.name", cfg.model.name, tuple(DIAGNOSERS))
+    _choice("model.name", cfg.model.name, diagnosers())
     pc = cfg.model.perceptron
     _choice("model.perceptron.optimizer", pc.optimizer, ("lbfgs", "adam"))
     _positive("model.perceptron.lr", pc.lr)

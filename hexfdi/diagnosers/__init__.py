@@ -9,9 +9,12 @@ Public API::
     load_path(path) -> Decider
     method_config(name) -> dict              conf/model/<name>.yaml: {name, params, ...}
 
-Adding a method: a module here with ``METHOD`` (``name``, ``fit``), its name in ``REGISTRY``,
-and ``conf/model/<name>.yaml`` (``defaults: [base_model, _self_]``, ``name``, ``params``);
-then ``hexfdi train model=<name>`` fits it and ``hexfdi monitor`` decides with its bundle.
+Adding a method is two files: ``hexfdi/diagnosers/<name>.py`` with ``METHOD`` (``name``,
+``fit``) and ``conf/model/<name>.yaml`` (``defaults: [base_model, _self_]``, ``name``,
+``params``); a module beside a config of its name is found by that convention, no list to
+edit (``allocation`` is registered so). Then ``hexfdi train model=<name>`` fits it and
+``hexfdi monitor`` decides with its bundle. ``REGISTRY`` names the built-in methods whose
+module holds several (``METHODS``) or is named otherwise.
 """
 
 from __future__ import annotations
@@ -33,21 +36,39 @@ REGISTRY = {
     "cusum": "hexfdi.diagnosers.sequential",
     "quad": "hexfdi.diagnosers.quantifiers",
     "huber": "hexfdi.diagnosers.quantifiers",
-    "allocation": "hexfdi.diagnosers.allocation",
 }
 
 
+def discovered() -> tuple[str, ...]:
+    """Methods by convention (module docstring): conf/model/<name>.yaml beside
+    hexfdi/diagnosers/<name>.py, not in ``REGISTRY``, sorted."""
+    here = Path(__file__).resolve().parent
+    return tuple(sorted(p.stem for p in (Path(CONF_DIR) / "model").glob("*.yaml")
+                        if p.stem not in REGISTRY and (here / f"{p.stem}.py").is_file()))
+
+
 def names() -> tuple[str, ...]:
-    return tuple(REGISTRY)
+    """Every method: the built-ins in ``REGISTRY`` order, then the discovered ones."""
+    return (*REGISTRY, *discovered())
+
+
+def _module(name: str) -> str:
+    if name in REGISTRY:
+        return REGISTRY[name]
+    if name in discovered():
+        return f"{__name__}.{name}"
+    raise ConfigError(f"model.name = {name!r} is not one of {'|'.join(names())}")
 
 
 def get(name: str) -> Any:
     """The method registered as ``name``; ConfigError naming the allowed names otherwise."""
-    if name not in REGISTRY:
-        raise ConfigError(f"model.name = {name!r} is not one of {'|'.join(REGISTRY)}")
-    mod = importlib.import_module(REGISTRY[name])
+    mod = importlib.import_module(_module(name))
     methods = getattr(mod, "METHODS", None)
-    return methods[name] if methods else mod.METHOD
+    method = methods.get(name) if methods else getattr(mod, "METHOD", None)
+    if method is None or getattr(method, "name", None) != name:
+        raise ConfigError(f"model.name = {name!r}: {mod.__name__} declares no METHOD named "
+                          f"{name!r}")
+    return method
 
 
 def load(doc: Mapping[str, Any]) -> Any:

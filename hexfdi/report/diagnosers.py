@@ -561,7 +561,7 @@ LEFT_OUT = """## How to use, and what is left out
 
 - **Interface.** A diagnoser is classifier -> rule -> quantifier on the window means
   (`hexfdi/diagnosers/base.py`); a method is one module in `hexfdi/diagnosers/` plus
-  `conf/model/<name>.yaml`, registered in `hexfdi.diagnosers.REGISTRY`. Batch
+  `conf/model/<name>.yaml`, found by the name they share (`hexfdi.diagnosers`). Batch
   (`hexfdi.diagnosers.stream.decide_record`) and streaming (`DiagnoserMonitor`) call the same
   per-window step on the monitor's own windows and checks, so they agree bit for bit
   (`tests/diagnosers/test_contract.py`). `model=paper` (`conf/model/paper.yaml`; `default.yaml`

@@ -68,3 +68,15 @@ def test_a_line_in_z_predicts_unseen_levels_of_speed_degraded_hover_better_than_
     rmse_x = allocation.held_out_level_rmse(x, y)
     rmse_z = allocation.held_out_level_rmse(allocation.z_of(x), y)
     assert rmse_z < 0.7 * rmse_x
+
+
+def test_a_method_is_found_by_its_module_beside_a_config_of_its_name():
+    """allocation is two files (hexfdi/diagnosers/allocation.py, conf/model/allocation.yaml) and
+    in no list: the registry finds it by that convention."""
+    from hexfdi import diagnosers
+
+    assert "allocation" not in diagnosers.REGISTRY
+    assert "allocation" in diagnosers.discovered() and "allocation" in diagnosers.names()
+    assert diagnosers.get("allocation") is allocation.METHOD
+    # modules without a config of their name are not methods
+    assert "fitting" not in diagnosers.names() and "base" not in diagnosers.names()
