@@ -73,7 +73,7 @@ def test_lost_vehicle_is_one_line_error_with_exit_code_3_and_no_file(tmp_path):
 
 
 # --------------------------------------------------------------------------------------------
-# composition speed: the cached base tree and the plain-override path (hexfdi/config.py)
+# composition speed: the cached base tree and the plain-override path (hexfdi/config/composition.py)
 # --------------------------------------------------------------------------------------------
 
 COMPOSE_CASES = [
@@ -94,7 +94,7 @@ COMPOSE_CASES = [
 
 @pytest.fixture
 def fresh_compose_cache(tmp_path, monkeypatch):
-    from hexfdi import config
+    from hexfdi.config import composition as config  # the module that composes
 
     monkeypatch.setenv("HEXFDI_CACHE", str(tmp_path / "cache"))
     monkeypatch.setattr(config, "_BASES", {})
@@ -114,7 +114,7 @@ def _yaml_or_error(f):
 
 @pytest.mark.parametrize("overrides", COMPOSE_CASES)
 def test_compose_gives_the_tree_of_one_whole_hydra_compose(overrides, fresh_compose_cache):
-    from hexfdi import config
+    from hexfdi.config import composition as config  # the module that composes
 
     def whole():
         from hydra.errors import HydraException
@@ -139,7 +139,7 @@ def test_a_bad_override_gets_hydras_message(overrides, fresh_compose_cache):
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    from hexfdi import config
+    from hexfdi.config import composition as config  # the module that composes
 
     try:
         config._hydra_compose(config.normalise_overrides(overrides))
@@ -161,7 +161,7 @@ def test_a_bad_override_gets_hydras_message(overrides, fresh_compose_cache):
 def test_plain_values_read_as_hydras_parser_reads_them(text):
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from hexfdi.config import _NOT_PLAIN, _plain_value
+    from hexfdi.config.composition import _NOT_PLAIN, _plain_value
 
     value = _plain_value(text)
     if value is _NOT_PLAIN:
@@ -173,14 +173,14 @@ def test_plain_values_read_as_hydras_parser_reads_them(text):
 
 
 def test_non_plain_values_are_left_to_hydra():
-    from hexfdi.config import _NOT_PLAIN, _plain_value
+    from hexfdi.config.composition import _NOT_PLAIN, _plain_value
 
     for text in ("1_000", "007", "nan", "-inf", "Info", "a b", "'q'", "${x}", "[a,b]", "{a:1}"):
         assert _plain_value(text) is _NOT_PLAIN, text
 
 
 def test_an_unreadable_compose_cache_file_is_composed_anew(fresh_compose_cache):
-    from hexfdi import config
+    from hexfdi.config import composition as config  # the module that composes
 
     expected = _yaml_or_error(lambda: config.compose(["sim.flight.speed=7"]))
     (pkl,) = fresh_compose_cache.glob("*.pkl")
@@ -193,7 +193,7 @@ def test_an_unreadable_compose_cache_file_is_composed_anew(fresh_compose_cache):
 def test_the_compose_cache_key_changes_with_a_conf_file_and_the_selections(tmp_path, monkeypatch):
     import shutil
 
-    from hexfdi import config
+    from hexfdi.config import composition as config  # the module that composes
 
     conf = tmp_path / "conf"
     shutil.copytree(config.CONF_DIR, conf)

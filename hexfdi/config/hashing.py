@@ -1,0 +1,74 @@
+"""Hashing and plain views of a composed configuration: ``config_hash`` (the records' metadata
+hash and, of the sim section, the shared record store's key), ``to_dict`` and ``sim_params``.
+
+A separate idea from composing and checking: what a hash covers decides which records are the
+same record, so the rule that keeps old hashes when a field is added
+(``HASH_NEUTRAL_SIM_FIELDS``) lives here, beside the hash.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from hexfdi.config.schema import SimConfig
+
+
+def to_dict(cfg: DictConfig) -> dict[str, Any]:
+    return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)  # type: ignore[return-value]
+
+
+# Fields added to the sim section after records were first keyed by its hash, with the value
+# every record made before the field existed was simulated with (the hexacopter layout that
+# hexfdi/sim/layout.py made configurable). config_hash leaves such a field out while it holds
+# that value, so a config that means what it meant before keeps its hash: its record's metadata
+# config_hash and its shared-store key (results/sims/<key>.parquet, scenarios.record_key) are
+# unchanged and no user's store is re-simulated for the new field. Any other value enters the
+# hash, so configs that differ in the field never share a hash (a dict with the key and one
+# without it serialise differently). A field added later joins this table with its old value.
+HASH_NEUTRAL_SIM_FIELDS: dict[tuple[str, str], Any] = {
+    ("vehicle", "rotor_azimuth_offset_deg"): 0.0,
+    ("vehicle", "spin"): [1.0, -1.0, 1.0, -1.0, 1.0, -1.0],
+}
+
+
+def _same_value(a: Any, b: Any) -> bool:
+    if isinstance(b, list):
+        return isinstance(a, (list, tuple)) and len(a) == len(b) and all(
+            _same_value(x, y) for x, y in zip(a, b, strict=True))
+    return not isinstance(a, bool) and isinstance(a, (int, float)) and float(a) == b
+
+
+def _hash_view(sim: Any) -> Any:
+    """A copy of a sim section without the ``HASH_NEUTRAL_SIM_FIELDS`` at their old values."""
+    if not isinstance(sim, dict):
+        return sim
+    out = dict(sim)
+    for (group, key), old in HASH_NEUTRAL_SIM_FIELDS.items():
+        sub = out.get(group)
+        if isinstance(sub, dict) and key in sub and _same_value(sub[key], old):
+            out[group] = {k: v for k, v in sub.items() if k != key}
+    return out
+
+
+def config_hash(cfg: DictConfig | dict, section: str | None = None) -> str:
+    """sha1 of the resolved, key-sorted JSON of the config (or of one section of it); the sim
+    fields of ``HASH_NEUTRAL_SIM_FIELDS`` are left out while they hold their old values."""
+    d = to_dict(cfg) if isinstance(cfg, DictConfig) else cfg
+    if section:
+        d = d[section]
+    if section == "sim":
+        d = _hash_view(d)
+    elif section is None and isinstance(d, dict) and "sim" in d:
+        d = {**d, "sim": _hash_view(d["sim"])}
+    return hashlib.sha1(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def sim_params(cfg: DictConfig) -> SimConfig:
+    """The ``sim`` section as a plain (typed) dataclass instance for the physics code."""
+    return OmegaConf.to_object(cfg.sim)  # type: ignore[return-value]
+
+
