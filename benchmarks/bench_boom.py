@@ -13,6 +13,7 @@ import time
 import numpy as np
 from numba import njit
 
+from hexfdi.config import SimConfig
 from hexfdi.sim.boom import (
     BoomParams,
     boom_accel,
@@ -86,7 +87,7 @@ def _loads_at(t, phases):
 
 
 def _strain_run(dt, mode, T_end=2.0):
-    pk = pack_boom(BoomParams(), dt)
+    pk = pack_boom(BoomParams.from_config(SimConfig().boom, SimConfig().vehicle), dt)
     phases = np.random.default_rng(3).uniform(0, 2 * np.pi, 8)
     n = round(T_end / dt)
     Qs = np.zeros((3, 24))
@@ -118,7 +119,7 @@ def accuracy() -> None:
 
 
 def main() -> None:
-    pk = pack_boom(BoomParams(), DT)
+    pk = pack_boom(BoomParams.from_config(SimConfig().boom, SimConfig().vehicle), DT)
     loads = np.zeros((6, 8))
     loads[:, 2] = -5.0
     f_cg = np.array([0.1, -0.2, -9.81])

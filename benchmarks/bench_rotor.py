@@ -18,6 +18,7 @@ import time
 import numpy as np
 from numba import njit
 
+from hexfdi.config import SimConfig
 from hexfdi.sim.rotor import (
     N_LOADS,
     RotorParams,
@@ -53,7 +54,7 @@ def _best(f, n, repeat=5):
 
 
 def bench(inflow: str, n_radial: int, n_azimuth: int, n_calls: int = 20000):
-    rp = pack_rotor_params(RotorParams())
+    rp = pack_rotor_params(RotorParams.from_config(SimConfig().rotor, SimConfig().vehicle.rho))
     tab = build_rotor_tables(rp, inflow=inflow, n_radial=n_radial, n_azimuth=n_azimuth)
     n_x = n_inflow_states(tab)
     omega = np.full(6, 5790.0 * 2 * math.pi / 60)
@@ -92,7 +93,7 @@ def load_errors(rp, tab, tab_ref):
 
 
 def main() -> None:
-    rp = pack_rotor_params(RotorParams())
+    rp = pack_rotor_params(RotorParams.from_config(SimConfig().rotor, SimConfig().vehicle.rho))
     tab_ref = build_rotor_tables(rp, n_radial=24, n_azimuth=48)
     cases = [("peters_he", 8, 12), ("peters_he", 8, 8), ("peters_he", 6, 8), ("peters_he", 10, 16),
              ("pitt_peters", 8, 12)]

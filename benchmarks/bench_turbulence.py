@@ -15,6 +15,7 @@ import time
 import numpy as np
 from numba import njit
 
+from hexfdi.config import FaultConfig, GustConfig, RotorFaultConfig, TurbulenceConfig
 from hexfdi.sim.atmosphere import (
     N_TURB_STATES,
     GustParams,
@@ -27,7 +28,7 @@ from hexfdi.sim.atmosphere import (
     pack_turbulence,
     turbulence_noise,
 )
-from hexfdi.sim.fault import FaultSchedule, RotorFault, pack_fault_schedule, speed_scale
+from hexfdi.sim.fault import FaultSchedule, pack_fault_schedule, speed_scale
 
 
 @njit(cache=True)
@@ -79,7 +80,7 @@ def _time(fn, *args, repeat=3):
 
 def main(n_steps: int = 200_000) -> None:
     dt = 0.002
-    tp = pack_turbulence(TurbulenceParams(level="severe"))
+    tp = pack_turbulence(TurbulenceParams.from_config(TurbulenceConfig(level="severe")))
     noise = turbulence_noise(0, "bench", n_steps)
     rng = np.random.default_rng(1)
     V = 6.0 + 0.5 * rng.standard_normal(n_steps)  # airspeed changes every step
@@ -95,12 +96,15 @@ def main(n_steps: int = 200_000) -> None:
     t = _time(_loop_hub, vel6, r_hub, out, n_steps)
     print(f"hub_turbulence       {1e6 * t / n_steps:8.3f} us/call")
 
-    gp = pack_gust(GustParams(kind="one_minus_cosine", magnitude=10.0, direction=(-1, 0, 0)))
+    gp = pack_gust(GustParams.from_config(GustConfig(kind="one_minus_cosine", magnitude=10.0,
+                                                 direction=[-1.0, 0.0, 0.0])))
     out3 = np.empty(3)
     t = _time(_loop_gust, gp, 1e-4, n_steps, out3)
     print(f"gust_velocity_earth  {1e6 * t / n_steps:8.3f} us/call")
 
-    sched = pack_fault_schedule(FaultSchedule((RotorFault(1, 0.5), RotorFault(2, 1.0, ramp=1.0))))
+    sched = pack_fault_schedule(FaultSchedule.from_config(FaultConfig(kind="none", additional=[
+        RotorFaultConfig(rotor=1, degradation=0.5),
+        RotorFaultConfig(rotor=2, degradation=1.0, ramp=1.0)])))
     out6 = np.empty(6)
     t = _time(_loop_fault, sched, 1e-4, n_steps, out6)
     print(f"speed_scale          {1e6 * t / n_steps:8.3f} us/call")

@@ -5,7 +5,7 @@ moments share the parameter layout I_*; the 1-cosine gust is 90 lines of it.
 
 Public API (the time loop, loop.py, and dynamics.py call the njit kernels directly)::
 
-    tp    = pack_turbulence(TurbulenceParams(level="severe"))   # float64[N_TURB_PARAMS]
+    tp    = pack_turbulence(TurbulenceParams.from_config(sim.turbulence))  # float64[N_TURB_PARAMS]
     noise = turbulence_noise(seed, scenario_id, n_steps)        # float64[n_steps + 1, N_NOISE]
     x     = np.empty(N_TURB_STATES); vel6 = np.empty(6)
     dryden_init(tp, noise[0], x)                 # @njit: stationary start (no warm-up)
@@ -14,7 +14,7 @@ Public API (the time loop, loop.py, and dynamics.py call the njit kernels direct
         dryden_step(x, V_k, dt, tp, noise[k + 1], x, vel6)   # @njit: advance to t_{k+1}
     hub_turbulence(vel6, r_hub, out_hub)         # @njit: (6,3) air velocity at each hub, body axes
 
-    gp = pack_gust(GustParams(kind="one_minus_cosine", magnitude=10.0, direction=(-1, 0, 0)))
+    gp = pack_gust(GustParams.from_config(sim.gust))
     gust_velocity_earth(t, gp, out3)             # @njit: writes and returns (3,) earth axes, m/s
     gust_speed(t, gp)                            # @njit: scalar profile V_g(t), m/s
 
@@ -132,29 +132,6 @@ GUST_KINDS = {"none": 0.0, "one_minus_cosine": 1.0}
 
 
 # --------------------------------------------------------------------------------------------
-# Validation helpers
-# --------------------------------------------------------------------------------------------
-
-
-def _finite(name: str, value, lo: float | None = None, hi: float | None = None,
-            lo_open: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} = {value!r} is not a number") from None
-    lo_s = "-inf" if lo is None else f"{lo:g}"
-    hi_s = "inf" if hi is None else f"{hi:g}"
-    rng = f"{'(' if lo_open or lo is None else '['}{lo_s}, {hi_s}{']' if hi is not None else ')'}"
-    if not math.isfinite(v):
-        raise ConfigError(f"{name} = {value!r} is outside the allowed range {rng}")
-    if lo is not None and (v < lo or (lo_open and v == lo)):
-        raise ConfigError(f"{name} = {value!r} is outside the allowed range {rng}")
-    if hi is not None and v > hi:
-        raise ConfigError(f"{name} = {value!r} is outside the allowed range {rng}")
-    return v
-
-
-# --------------------------------------------------------------------------------------------
 # Turbulence parameters
 # --------------------------------------------------------------------------------------------
 
@@ -163,55 +140,34 @@ def _finite(name: str, value, lo: float | None = None, hi: float | None = None,
 class TurbulenceParams:
     """Dryden turbulence settings (MIL-F-8785C low altitude, physics-reference §4.1).
 
-    ``w20_kt`` None: W20 from ``level`` (light 15, moderate 30, severe 45 kt); set: it replaces
-    the table value (``level="none"`` requires 0 or None).
+    ``w20_kt`` None: W20 from ``level`` (light 15, moderate 30, severe 45 kt, ``W20_KT``); set:
+    it replaces the table value. Built from ``sim.turbulence`` by :meth:`from_config`; the
+    fields have no defaults and no range checks of their own (declared once, in
+    ``hexfdi.config.TurbulenceConfig``, and checked by the config validator).
     """
 
-    level: str = "severe"
-    w20_kt: float | None = None
-    altitude: float = 5.0  # m
-    wingspan: float = 0.6096  # m, b (the study's "length scale", hub-to-hub distance)
-    min_airspeed: float = 1.0  # m/s, floor of V in the filters (hover)
-    scale_length_override: float | None = None  # m, replaces L_u = L_v = L_w
-    angular: bool = True  # p, q, r on/off
-    angular_signs: str = "-q+r"
-
-    def __post_init__(self) -> None:
-        if self.level not in W20_KT:
-            raise ConfigError(
-                f"turbulence.level = {self.level!r} is not one of {'|'.join(W20_KT)}")
-        if self.w20_kt is not None:
-            w = _finite("turbulence.w20_kt", self.w20_kt, 0.0, 200.0)
-            if self.level == "none" and w != 0.0:
-                raise ConfigError(
-                    f"turbulence.w20_kt = {self.w20_kt!r} must be 0 when turbulence.level = none")
-        _finite("turbulence.altitude", self.altitude, 0.0, LOW_ALTITUDE_LIMIT, lo_open=True)
-        _finite("turbulence.wingspan", self.wingspan, 0.0, 100.0, lo_open=True)
-        _finite("turbulence.min_airspeed", self.min_airspeed, 0.0, 1000.0, lo_open=True)
-        if self.scale_length_override is not None:
-            _finite("turbulence.scale_length_override", self.scale_length_override,
-                    0.0, 1.0e4, lo_open=True)
-        if not isinstance(self.angular, bool | np.bool_):
-            raise ConfigError(f"turbulence.angular = {self.angular!r} is not one of true|false")
-        if self.angular_signs not in SIGN_VARIANTS:
-            raise ConfigError(f"turbulence.angular_signs = {self.angular_signs!r} is not one of "
-                              f"{'|'.join(SIGN_VARIANTS)}")
+    level: str
+    w20_kt: float | None
+    altitude: float  # m
+    wingspan: float  # m, b (the study's "length scale", hub-to-hub distance)
+    min_airspeed: float  # m/s, floor of V in the filters (hover)
+    scale_length_override: float | None  # m, replaces L_u = L_v = L_w
+    angular: bool  # p, q, r on/off
+    angular_signs: str
 
     @classmethod
     def from_config(cls, cfg) -> TurbulenceParams:
-        """From ``sim.turbulence`` (hexfdi.config.TurbulenceConfig or any object/mapping)."""
-        get = cfg.get if hasattr(cfg, "get") else lambda k, d=None: getattr(cfg, k, d)
-        override = get("scale_length_override", None)
-        w20 = get("w20_kt", None)
+        """From ``sim.turbulence`` (hexfdi.config.TurbulenceConfig, validated)."""
+        override = cfg.scale_length_override
         return cls(
-            level=str(get("level", "severe")),
-            w20_kt=None if w20 is None else float(w20),
-            altitude=float(get("altitude", 5.0)),
-            wingspan=float(get("wingspan", 0.6096)),
-            min_airspeed=float(get("min_airspeed", 1.0)),
+            level=str(cfg.level),
+            w20_kt=None if cfg.w20_kt is None else float(cfg.w20_kt),
+            altitude=float(cfg.altitude),
+            wingspan=float(cfg.wingspan),
+            min_airspeed=float(cfg.min_airspeed),
             scale_length_override=None if override is None else float(override),
-            angular=bool(get("angular", True)),
-            angular_signs=str(get("angular_signs", "-q+r")),
+            angular=bool(cfg.angular),
+            angular_signs=str(cfg.angular_signs),
         )
 
 
@@ -571,34 +527,18 @@ def hub_turbulence(vel6, r_hub, out):
 class GustParams:
     """Time-based 1-cosine gust (physics-reference §4.2); direction in earth (NED) axes.
 
-    ``direction`` is normalised internally; with kind "none" it is ignored.
+    ``direction`` is normalised internally; with kind "none" it is ignored. Built from
+    ``sim.gust`` by :meth:`from_config`; no defaults and no range checks of its own (declared
+    once, in ``hexfdi.config.GustConfig``, and checked by the config validator).
     """
 
-    kind: str = "none"
-    magnitude: float = 0.0  # m/s, V_m
-    direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    start: float = 2.0  # s
-    rise: float = 2.0  # s
-    hold: float = 2.0  # s
-    fall: float = 2.0  # s
-
-    def __post_init__(self) -> None:
-        if self.kind not in GUST_KINDS:
-            raise ConfigError(f"gust.kind = {self.kind!r} is not one of {'|'.join(GUST_KINDS)}")
-        _finite("gust.magnitude", self.magnitude, 0.0, 1000.0)
-        _finite("gust.start", self.start, 0.0, None)
-        _finite("gust.rise", self.rise, 0.0, None, lo_open=True)
-        _finite("gust.hold", self.hold, 0.0, None)
-        _finite("gust.fall", self.fall, 0.0, None, lo_open=True)
-        try:
-            d = np.asarray(self.direction, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"gust.direction = {self.direction!r} is not a 3-vector") from None
-        if d.shape != (3,) or not np.all(np.isfinite(d)):
-            raise ConfigError(f"gust.direction = {self.direction!r} is not a finite 3-vector")
-        if self.kind != "none" and not np.linalg.norm(d) > 0.0:
-            raise ConfigError(f"gust.direction = {self.direction!r} is the zero vector; "
-                              f"a gust needs a nonzero direction")
+    kind: str
+    magnitude: float  # m/s, V_m
+    direction: tuple[float, float, float]
+    start: float  # s
+    rise: float  # s
+    hold: float  # s
+    fall: float  # s
 
     def unit_direction(self) -> np.ndarray:
         d = np.asarray(self.direction, dtype=float)
@@ -607,12 +547,11 @@ class GustParams:
 
     @classmethod
     def from_config(cls, cfg) -> GustParams:
-        """From ``sim.gust`` (hexfdi.config.GustConfig or any object/mapping)."""
-        get = cfg.get if hasattr(cfg, "get") else lambda k, d=None: getattr(cfg, k, d)
-        return cls(kind=str(get("kind", "none")), magnitude=float(get("magnitude", 0.0)),
-                   direction=tuple(float(c) for c in get("direction", (1.0, 0.0, 0.0))),
-                   start=float(get("start", 2.0)), rise=float(get("rise", 2.0)),
-                   hold=float(get("hold", 2.0)), fall=float(get("fall", 2.0)))
+        """From ``sim.gust`` (hexfdi.config.GustConfig, validated)."""
+        return cls(kind=str(cfg.kind), magnitude=float(cfg.magnitude),
+                   direction=tuple(float(c) for c in cfg.direction),
+                   start=float(cfg.start), rise=float(cfg.rise),
+                   hold=float(cfg.hold), fall=float(cfg.fall))
 
 
 def pack_gust(params: GustParams) -> np.ndarray:
@@ -624,6 +563,12 @@ def pack_gust(params: GustParams) -> np.ndarray:
     arr[G_T0], arr[G_RISE], arr[G_HOLD], arr[G_FALL] = (params.start, params.rise, params.hold,
                                                         params.fall)
     return arr
+
+
+def calm_gust() -> np.ndarray:
+    """The packed gust of kind "none": the kernels return no gust wind, whatever the other
+    entries hold (``gust_speed`` tests the kind first)."""
+    return np.zeros(N_GUST_PARAMS)  # G_KIND = GUST_KINDS["none"] = 0
 
 
 @njit(cache=True)

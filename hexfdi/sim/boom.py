@@ -6,7 +6,7 @@ table (the column layout MC_*) belong together; most of it is the derivation in 
 
 Public API (the time loop, loop.py, calls the njit kernels directly)::
 
-    bp   = BoomParams(...)                        # or BoomParams.from_config(sim.boom, sim.vehicle)
+    bp   = BoomParams.from_config(sim.boom, sim.vehicle)
     pack = pack_boom(bp, dt)                      # BoomPack of float64 arrays (see below)
 
     boom_generalised_forces(loads6, f_cg, omega, omega_dot, pack.geom, pack.modal, out_Q)  # @njit
@@ -121,53 +121,28 @@ G_E2 = 2  # in-plane deflection direction e_v
 G_E3 = 3  # out-of-plane deflection direction (body z, down)
 
 
-def _check(name: str, value: float, lo: float, hi: float | None = None, *, lo_open: bool = True,
-           hi_open: bool = True, unit: str = "") -> None:
-    ok = isinstance(value, (int, float)) and math.isfinite(value)
-    ok = ok and (value > lo if lo_open else value >= lo)
-    if ok and hi is not None:
-        ok = value < hi if hi_open else value <= hi
-    if not ok:
-        rng = f"{'(' if lo_open else '['}{lo:g}, {'inf' if hi is None else f'{hi:g}'}"
-        rng += ")" if (hi is None or hi_open) else "]"
-        raise ConfigError(f"boom.{name} = {value!r} is outside the allowed range {rng}"
-                          + (f" {unit}" if unit else ""))
-
-
 @dataclass(frozen=True)
 class BoomParams:
-    """One boom (all six are equal): paper Table 5 plus our [E] tip mass (physics-reference §1.2).
+    """One boom (all are equal): paper Table 5 plus our [E] tip mass (physics-reference §1.2).
 
-    damping_ratio: modal ζ for every mode, default 0.02 — the upper end of the 1–2 % that
-    physics-reference §3.1 gives for a bolted aluminium tube with a motor mount ([E]); it only
-    sets how fast the 93 Hz response to load changes decays (1/(ζω₁) ≈ 85 ms), not the mean strain.
+    Built from the configuration by :meth:`from_config`; the fields have no defaults and no
+    range checks of their own: defaults, units and ranges are declared once, in
+    ``hexfdi.config.BoomConfig`` and ``VehicleConfig``, and checked by the config validator
+    (tests/test_config_params.py pins both).
     r_root: hub radius where the boom root (and the gauge) sits, = R_arm − L (physics-ref §1.2).
     plane_offset: d, the boom/rotor plane lies d *above* the CG (root at z_body = −d).
     """
 
-    length: float = 0.2617  # m, L (Table 5)
-    outer: float = 0.0156  # m, a = b, outer side of the hollow square (Table 5)
-    inner: float = 0.0130  # m, inner side (Table 5)
-    EI: float = 179.0  # N m², both bending directions (Table 5)
-    density: float = 2700.0  # kg/m³, aluminium
-    tip_mass: float = 0.075  # kg, motor + rotor + mount, M_t [E]
-    tip_rotary_inertia: float = 0.0  # kg m², J_t about the bending axes
-    damping_ratio: float = 0.02  # modal ζ [E]
-    r_root: float = 0.3048 - 0.2617  # m
-    plane_offset: float = 0.03  # m, d [E]
-
-    def __post_init__(self) -> None:
-        _check("length", self.length, 0.0, unit="m")
-        _check("outer", self.outer, 0.0, unit="m")
-        _check("inner", self.inner, 0.0, self.outer, lo_open=False,
-               unit=f"m (below boom.outer = {self.outer:g})")
-        _check("EI", self.EI, 0.0, unit="N m²")
-        _check("density", self.density, 0.0, unit="kg/m³")
-        _check("tip_mass", self.tip_mass, 0.0, lo_open=False, unit="kg")
-        _check("tip_rotary_inertia", self.tip_rotary_inertia, 0.0, lo_open=False, unit="kg m²")
-        _check("damping_ratio", self.damping_ratio, 0.0, 1.0, lo_open=False)
-        _check("r_root", self.r_root, 0.0, lo_open=False, unit="m")
-        _check("plane_offset", self.plane_offset, -1.0, 1.0, unit="m")
+    length: float  # m, L (Table 5)
+    outer: float  # m, a = b, outer side of the hollow square (Table 5)
+    inner: float  # m, inner side (Table 5)
+    EI: float  # N m², both bending directions (Table 5)
+    density: float  # kg/m³
+    tip_mass: float  # kg, motor + rotor + mount, M_t [E]
+    tip_rotary_inertia: float  # kg m², J_t about the bending axes
+    damping_ratio: float  # modal ζ of every mode [E]
+    r_root: float  # m
+    plane_offset: float  # m, d [E]
 
     @property
     def area(self) -> float:
@@ -185,15 +160,14 @@ class BoomParams:
         return self.density * self.area
 
     @classmethod
-    def from_config(cls, boom, vehicle=None) -> BoomParams:
-        """From ``hexfdi.config.BoomConfig`` (+ ``VehicleConfig`` for R_arm and d)."""
-        kw = dict(length=boom.length, outer=boom.outer, inner=boom.inner, EI=boom.EI,
-                  density=boom.density, tip_mass=boom.tip_mass,
-                  tip_rotary_inertia=boom.tip_rotary_inertia, damping_ratio=boom.damping_ratio)
-        if vehicle is not None:
-            kw["r_root"] = vehicle.hub_to_hub / 2.0 - boom.length
-            kw["plane_offset"] = vehicle.boom_plane_offset
-        return cls(**kw)
+    def from_config(cls, boom, vehicle) -> BoomParams:
+        """From ``sim.boom`` (``hexfdi.config.BoomConfig``) and ``sim.vehicle`` (R_arm = half
+        the hub-to-hub diameter, d = ``boom_plane_offset``), both validated by hexfdi.config."""
+        return cls(length=boom.length, outer=boom.outer, inner=boom.inner, EI=boom.EI,
+                   density=boom.density, tip_mass=boom.tip_mass,
+                   tip_rotary_inertia=boom.tip_rotary_inertia, damping_ratio=boom.damping_ratio,
+                   r_root=vehicle.hub_to_hub / 2.0 - boom.length,
+                   plane_offset=vehicle.boom_plane_offset)
 
 
 # ------------------------------------------------------------------------------------------------

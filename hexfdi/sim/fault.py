@@ -2,7 +2,7 @@
 
 Public API (the time loop, loop.py, calls the njit kernels directly)::
 
-    sched = pack_fault_schedule(FaultSchedule((RotorFault(rotor=1, degradation=0.5),)))
+    sched = pack_fault_schedule(FaultSchedule.from_config(sim.fault), n_rotors)
                                                # float64[n_faults, N_FAULT_FIELDS]
     speed_scale(t, sched, out6)                # @njit: out6[i] = 1 − d_i(t)  (Ω_i ← (1 − d)Ω_cmd)
     failed(t, sched, out6_bool)                # @njit: True where d_i(t) = 1 (rotor stopped)
@@ -65,60 +65,36 @@ def _number(name: str, value, lo: float, hi: float | None, integer: bool = False
 
 @dataclass(frozen=True)
 class RotorFault:
-    """Degradation d of rotor ``rotor`` (1..n; n is checked by the schedule against the
-    vehicle) from ``onset`` s, reached over ``ramp`` s."""
+    """Degradation d of rotor ``rotor`` (1..n) from ``onset`` s, reached over ``ramp`` s.
+
+    No defaults and no range checks of its own: the defaults and ranges are declared once, in
+    ``hexfdi.config.RotorFaultConfig``/``FaultConfig``, and checked by the config validator
+    (a rotor the vehicle lacks, a rotor degraded twice included)."""
 
     rotor: int
     degradation: float
-    onset: float = 2.0  # s (paper: faults begin at 2 s)
-    ramp: float = 0.0  # s, 0 = abrupt
-
-    def __post_init__(self) -> None:
-        _number("fault.rotor", self.rotor, 1, None, integer=True)
-        _number("fault.degradation", self.degradation, 0.0, 1.0)
-        _number("fault.onset", self.onset, 0.0, None)
-        _number("fault.ramp", self.ramp, 0.0, None)
+    onset: float  # s (paper: faults begin at 2 s)
+    ramp: float  # s, 0 = abrupt
 
 
 @dataclass(frozen=True)
 class FaultSchedule:
-    """Simultaneous rotor faults; each rotor at most once."""
+    """Simultaneous rotor faults; each rotor at most once (checked by the config validator)."""
 
-    faults: tuple[RotorFault, ...] = ()
-
-    def __post_init__(self) -> None:
-        seen: set[int] = set()
-        for f in self.faults:
-            if not isinstance(f, RotorFault):
-                raise ConfigError(f"fault = {f!r} is not a RotorFault")
-            if int(f.rotor) in seen:
-                raise ConfigError(f"fault.rotor = {f.rotor} appears twice; each rotor may carry "
-                                  "one fault")
-            seen.add(int(f.rotor))
+    faults: tuple[RotorFault, ...]
 
     @classmethod
-    def from_config(cls, cfg, n_rotors: int | None = None) -> FaultSchedule:
-        """From ``sim.fault`` (hexfdi.config.FaultConfig: kind none|rotor, rotor, degradation,
-        onset, ramp, additional=[RotorFaultConfig...]) or any object/mapping with those keys;
-        every rotor must be one of the vehicle's 1..``n_rotors`` (None: any rotor ≥ 1)."""
-        get = cfg.get if hasattr(cfg, "get") else lambda k, d=None: getattr(cfg, k, d)
-        kind = str(get("kind", "none"))
-        if kind not in ("none", "rotor"):
-            raise ConfigError(f"fault.kind = {kind!r} is not one of none|rotor")
-        faults: list[RotorFault] = []
-        if kind == "rotor":
-            faults.append(_fault_from(cfg, n_rotors))
-        for extra in get("additional", None) or ():
-            faults.append(_fault_from(extra, n_rotors))
+    def from_config(cls, cfg) -> FaultSchedule:
+        """From ``sim.fault`` (hexfdi.config.FaultConfig, validated: kind none|rotor, rotor,
+        degradation, onset, ramp, additional=[RotorFaultConfig...])."""
+        faults = [_fault_from(cfg)] if cfg.kind == "rotor" else []
+        faults += [_fault_from(extra) for extra in cfg.additional]
         return cls(tuple(faults))
 
 
-def _fault_from(cfg, n_rotors: int | None) -> RotorFault:
-    get = cfg.get if hasattr(cfg, "get") else lambda k, d=None: getattr(cfg, k, d)
-    rotor = get("rotor", None)
-    return RotorFault(rotor=int(_number("fault.rotor", rotor, 1, n_rotors, integer=True)),
-                      degradation=float(get("degradation", 0.0)),
-                      onset=float(get("onset", 2.0)), ramp=float(get("ramp", 0.0)))
+def _fault_from(cfg) -> RotorFault:
+    return RotorFault(rotor=int(cfg.rotor), degradation=float(cfg.degradation),
+                      onset=float(cfg.onset), ramp=float(cfg.ramp))
 
 
 def pack_fault_schedule(schedule: FaultSchedule | Iterable[RotorFault],

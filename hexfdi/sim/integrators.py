@@ -206,7 +206,7 @@ def slow_stiffness(qs: QuasiSteadyVehicle, trim, tau_motor: float) -> float:
     y0[:N_RB] = trim.x12
     y0[I_OMEGA:i_in] = trim.omega
     y0[i_in:] = trim.loads.inflow.ravel()
-    gust = atmosphere.pack_gust(atmosphere.GustParams())
+    gust = atmosphere.calm_gust()
     om_cmd = np.asarray(trim.omega, float).copy()
     A, _ = vehicle_jacobian(y0, om_cmd, gust, af.params, af.hubs, af.spin, qs.rp, qs.tab, n_x)
     s_, f_ = slice(0, i_in), slice(i_in, n_rk)

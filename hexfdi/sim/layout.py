@@ -25,12 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexfdi.config import ConfigError
-
-# rotor counts the layout accepts: below 4 the four control channels (collective, roll, pitch,
-# yaw) are not spanned; above 12 no configuration was tried
-N_ROTORS_RANGE = (4, 12)
-
 
 @dataclass(frozen=True)
 class VehicleLayout:
@@ -49,25 +43,12 @@ class VehicleLayout:
 
     @classmethod
     def from_config(cls, vehicle) -> VehicleLayout:
-        """From ``hexfdi.config.VehicleConfig`` (n_rotors, rotor_azimuth_offset_deg, spin,
-        hub_to_hub, boom_plane_offset); a bad field is a one-line ``ConfigError``."""
-        n = vehicle.n_rotors
-        lo, hi = N_ROTORS_RANGE
-        if isinstance(n, bool) or not isinstance(n, int) or not lo <= n <= hi:
-            raise ConfigError(f"sim.vehicle.n_rotors = {n!r} is outside the allowed range "
-                              f"[{lo}, {hi}]")
-        offset = float(getattr(vehicle, "rotor_azimuth_offset_deg", 0.0))
-        if not (math.isfinite(offset) and 0.0 <= offset < 360.0 / n):
-            raise ConfigError(f"sim.vehicle.rotor_azimuth_offset_deg = {offset!r} is outside the "
-                              f"allowed range [0, {360.0 / n:g}) deg (rotor 1 is the first "
-                              "clockwise from the nose)")
+        """From ``sim.vehicle`` (``hexfdi.config.VehicleConfig``, validated: n_rotors,
+        rotor_azimuth_offset_deg, spin, hub_to_hub, boom_plane_offset; the rotor count, the
+        offset and the spins are checked by hexfdi.config.validate_sim)."""
+        n = int(vehicle.n_rotors)
+        offset = float(vehicle.rotor_azimuth_offset_deg)
         spin = np.asarray(list(vehicle.spin), dtype=float)
-        if spin.shape != (n,) or not np.all(np.abs(spin) == 1.0):
-            raise ConfigError(f"sim.vehicle.spin = {list(vehicle.spin)} must list n_rotors = {n} "
-                              "values, each +1 (CCW from above) or -1")
-        if spin.sum() != 0.0:
-            raise ConfigError(f"sim.vehicle.spin = {list(vehicle.spin)} is not torque-balanced: "
-                              "as many rotors must spin +1 as -1")
         # β_i = offset + (i−1)·360°/n (physics-reference §1.3)
         beta = np.deg2rad(offset + (360.0 / n) * np.arange(n))
         r_arm = 0.5 * vehicle.hub_to_hub

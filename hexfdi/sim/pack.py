@@ -19,7 +19,6 @@ from hexfdi.sim import atmosphere, boom, fault
 from hexfdi.sim.controller import design_schedule
 from hexfdi.sim.integrators import (
     N_JAC_DEFAULT,
-    ROSW_DEFAULT,
     RW_S,
     inflow_stiffness,
     rk4_substeps,
@@ -182,7 +181,7 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     x_turb0 = np.zeros(atmosphere.N_TURB_STATES)
     atmosphere.dryden_init(turb, noise[0], x_turb0)
     gust = atmosphere.pack_gust(atmosphere.GustParams.from_config(sim.gust))
-    faults = fault.pack_fault_schedule(fault.FaultSchedule.from_config(sim.fault, n_r), n_r)
+    faults = fault.pack_fault_schedule(fault.FaultSchedule.from_config(sim.fault), n_r)
 
     fl = sim.flight
     u1 = fl.speed if fl.speed_final is None else fl.speed_final
@@ -203,7 +202,7 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     if int(n_jac) < 1:
         raise ConfigError(f"n_jac = {n_jac}: the inflow Jacobian refresh period must be ≥ 1 step")
     if tableau is None:
-        tableau = str(getattr(sim.integrator, "rosw_tableau", ROSW_DEFAULT))
+        tableau = str(sim.integrator.rosw_tableau)
     rw = rosw_tableau(tableau)
     if method == "rk4":
         lam_max = max(inflow_stiffness(qs, trim, sim.rotor.omega_max), 1.0 / sim.rotor.tau_motor)
@@ -215,8 +214,7 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     opts[LO_METHOD] = METHOD_RK4 if method == "rk4" else METHOD_ROSW
     opts[LO_N_JAC] = int(n_jac)
     opts[LO_BOOM_THRUST] = 1.0 if thrust_only else 0.0
-    opts[LO_VEL_AIR] = 1.0 if getattr(sim.controller, "velocity_reference", "ground") == "air" \
-        else 0.0
+    opts[LO_VEL_AIR] = 1.0 if sim.controller.velocity_reference == "air" else 0.0
     # the controller's actuator model starts at the trim channel speeds (no start-up transient)
     z0 = np.concatenate([np.zeros(4), trim.controls])
     return ModelPack(

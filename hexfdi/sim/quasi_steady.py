@@ -64,9 +64,8 @@ def rotor_tables(sim) -> tuple[np.ndarray, np.ndarray]:
     tab = rotor.build_rotor_tables(rp, inflow=r.inflow, n_radial=r.n_radial,
                                    n_azimuth=r.n_azimuth, n_harmonics=r.n_harmonics,
                                    max_power=r.max_power,
-                                   inflow_form=getattr(r, "inflow_form", "v_linv"),
-                                   vt_all_axisymmetric=bool(getattr(r, "inflow_vt_axisymmetric",
-                                                                    False)))
+                                   inflow_form=r.inflow_form,
+                                   vt_all_axisymmetric=bool(r.inflow_vt_axisymmetric))
     return rp, tab
 
 

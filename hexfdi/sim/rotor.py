@@ -107,36 +107,30 @@ _T_HEADER = 26
 
 @dataclass(frozen=True)
 class RotorParams:
-    """Fixed-pitch rotor (physics-reference §1.2 table; APC 10×4.7-like defaults, [E])."""
+    """Fixed-pitch rotor geometry and aerodynamics for the kernels (physics-reference §1.2).
 
-    radius: float = 0.127  # m
-    chord: float = 0.022  # m, constant
-    root_cutout: float = 0.15  # fraction of R
-    pitch: float = 0.119  # m, geometric pitch: θ(r) = atan(p / 2πr)
-    zero_lift_angle_deg: float = -4.0  # camber: α is measured from the zero-lift line
-    cl_alpha: float = 5.7  # 1/rad
-    cd0: float = 0.015
-    cd2: float = 0.8  # 1/rad², c_d = cd0 + cd2 α²
-    cl_max: float = 1.2  # |c_l| ≤ cl_max
-    n_blades: int = 2
-    rho: float = 1.225  # kg/m³, air density
+    Built from the configuration by :meth:`from_config`; the fields have no defaults and no
+    range checks of their own: the defaults, units and ranges are declared once, in
+    ``hexfdi.config.RotorConfig`` (and ``VehicleConfig.rho``), and checked by the config
+    validator (tests/test_config_params.py pins both).
+    """
 
-    def __post_init__(self):
-        _check("radius", self.radius, 0.0, 1.0, "m")
-        _check("chord", self.chord, 0.0, self.radius, "m")
-        _check("root_cutout", self.root_cutout, 0.0, 0.5, "fraction of R", lo_closed=True)
-        _check("pitch", self.pitch, 0.0, 10.0, "m")
-        _check("zero_lift_angle_deg", self.zero_lift_angle_deg, -15.0, 5.0, "deg", True, True)
-        _check("cl_alpha", self.cl_alpha, 0.0, 10.0, "1/rad")
-        _check("cd0", self.cd0, 0.0, 0.2, "", lo_closed=True, hi_closed=True)
-        _check("cd2", self.cd2, 0.0, 10.0, "1/rad²", lo_closed=True, hi_closed=True)
-        _check("cl_max", self.cl_max, 0.0, 3.0, "", hi_closed=True)
-        _check("n_blades", self.n_blades, 1, 8, "", lo_closed=True, hi_closed=True)
-        _check("rho", self.rho, 0.0, 2.0, "kg/m³")
+    radius: float  # m
+    chord: float  # m, constant
+    root_cutout: float  # fraction of R
+    pitch: float  # m, geometric pitch: θ(r) = atan(p / 2πr)
+    zero_lift_angle_deg: float  # camber: α is measured from the zero-lift line
+    cl_alpha: float  # 1/rad
+    cd0: float
+    cd2: float  # 1/rad², c_d = cd0 + cd2 α²
+    cl_max: float  # |c_l| ≤ cl_max
+    n_blades: int
+    rho: float  # kg/m³, air density
 
     @classmethod
-    def from_config(cls, rotor_cfg, rho: float = 1.225) -> RotorParams:
-        """From ``hexfdi.config.RotorConfig`` (fields of the same names) and the air density."""
+    def from_config(cls, rotor_cfg, rho: float) -> RotorParams:
+        """From ``sim.rotor`` (``hexfdi.config.RotorConfig``, fields of the same names) and the
+        air density ``sim.vehicle.rho``, both validated by hexfdi.config."""
         return cls(
             radius=float(rotor_cfg.radius), chord=float(rotor_cfg.chord),
             root_cutout=float(rotor_cfg.root_cutout), pitch=float(rotor_cfg.pitch),
@@ -153,15 +147,6 @@ class RotorParams:
     @property
     def solidity(self) -> float:
         return self.n_blades * self.chord / (math.pi * self.radius)
-
-
-def _check(name, value, lo, hi, unit, lo_closed=False, hi_closed=False):
-    ok_lo = value >= lo if lo_closed else value > lo
-    ok_hi = value <= hi if hi_closed else value < hi
-    if not (ok_lo and ok_hi and math.isfinite(value)):
-        lb = "[" if lo_closed else "("
-        rb = "]" if hi_closed else ")"
-        raise _ParamError(f"rotor.{name} = {value!r} outside {lb}{lo}, {hi}{rb} {unit}".rstrip())
 
 
 def pack_rotor_params(p: RotorParams) -> np.ndarray:

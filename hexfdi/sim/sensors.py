@@ -9,7 +9,7 @@ into what the recorder sees:
 
 Public API::
 
-    sp = SensorParams(...)                       # or SensorParams.from_config(sim.sensors)
+    sp = SensorParams.from_config(sim.sensors)
     t_k, y_k = anti_alias_resample(t_full, y_full, fs)      # block mean (documented phase)
     t_k, y_k = decimate(t_full, y_full, fs)                  # plain sampling (reference/"none")
     t_k, y_k = resample(t_full, y_full, fs, method)          # "block_mean" | "none"
@@ -59,7 +59,6 @@ from hexfdi.config import ConfigError
 G0 = 9.80665  # m/s², the g of datasheet µg figures
 MPU6000_ACCEL_DENSITY = 400e-6 * G0  # m/s²/√Hz, PS-MPU-6000A-00 rev 3.4 §6.2
 MPU6000_GYRO_DENSITY = math.radians(0.005)  # rad/s/√Hz, PS-MPU-6000A-00 rev 3.4 §6.1
-_FS_DEFAULT = 10.0
 
 
 def noise_rms_from_density(density: float, fs: float) -> float:
@@ -67,43 +66,33 @@ def noise_rms_from_density(density: float, fs: float) -> float:
     return density * math.sqrt(fs / 2.0)
 
 
-def _check(name: str, value, lo: float, *, lo_open: bool, unit: str = "") -> None:
-    ok = isinstance(value, (int, float)) and math.isfinite(value)
-    ok = ok and (value > lo if lo_open else value >= lo)
-    if not ok:
-        raise ConfigError(f"sensors.{name} = {value!r} is outside the allowed range "
-                          f"{'(' if lo_open else '['}{lo:g}, inf)" + (f" {unit}" if unit else ""))
-
-
 @dataclass(frozen=True)
 class SensorParams:
-    """Output rate and per-sensor error levels (rms at fs and bias std; see module docstring)."""
+    """Output rate and per-sensor error levels (rms at fs and bias std; see module docstring).
 
-    fs: float = _FS_DEFAULT  # Hz, sim.sensors.fs (paper: Fs = 10 Hz)
-    anti_alias: str = "block_mean"  # block_mean | none
-    strain_noise: float = 0.5e-6  # strain rms
-    strain_bias: float = 1.0e-6  # strain, std of the per-gauge constant bias
-    accel_noise: float = noise_rms_from_density(MPU6000_ACCEL_DENSITY, _FS_DEFAULT)  # m/s²
-    accel_bias: float = 0.05  # m/s²
-    gyro_noise: float = noise_rms_from_density(MPU6000_GYRO_DENSITY, _FS_DEFAULT)  # rad/s
-    gyro_bias: float = math.radians(0.05)  # rad/s
-    tip_accel_noise: float = noise_rms_from_density(MPU6000_ACCEL_DENSITY, _FS_DEFAULT)  # m/s²
-    tip_accel_bias: float = 0.05  # m/s²
+    Built from ``sim.sensors`` by :meth:`from_config`; no defaults and no range checks of its
+    own: the levels are declared once, in ``hexfdi.config.SensorsConfig`` (its accel and tip
+    accel noise, 8.8e-3 m/s², is the MPU-6000 density at 10 Hz, ``noise_rms_from_density``
+    = 8.77e-3, to two figures; gyro 1.95e-4 rad/s likewise), and checked by the config
+    validator.
+    """
 
-    def __post_init__(self) -> None:
-        _check("fs", self.fs, 0.0, lo_open=True, unit="Hz")
-        if self.anti_alias not in ("block_mean", "none"):
-            raise ConfigError(f"sensors.anti_alias = {self.anti_alias!r} is not one of "
-                              "block_mean|none")
-        for name in ("strain_noise", "strain_bias", "accel_noise", "accel_bias", "gyro_noise",
-                     "gyro_bias", "tip_accel_noise", "tip_accel_bias"):
-            _check(name, getattr(self, name), 0.0, lo_open=False)
+    fs: float  # Hz, sim.sensors.fs (paper: Fs = 10 Hz)
+    anti_alias: str  # block_mean | none
+    strain_noise: float  # strain rms
+    strain_bias: float  # strain, std of the per-gauge constant bias
+    accel_noise: float  # m/s² rms at fs
+    accel_bias: float  # m/s²
+    gyro_noise: float  # rad/s rms at fs
+    gyro_bias: float  # rad/s
+    tip_accel_noise: float  # m/s² rms at fs
+    tip_accel_bias: float  # m/s²
 
     @classmethod
     def from_config(cls, s) -> SensorParams:
-        """From ``hexfdi.config.SensorsConfig``; fields it lacks keep the defaults above."""
-        kw = {f: getattr(s, f) for f in cls.__dataclass_fields__ if hasattr(s, f)}
-        return cls(**kw)
+        """From ``sim.sensors`` (hexfdi.config.SensorsConfig, validated): the fields of the
+        same names."""
+        return cls(**{f: getattr(s, f) for f in cls.__dataclass_fields__})
 
     def levels(self) -> dict[str, tuple[float, float]]:
         """Channel-name prefix → (noise rms, bias std). ``tip_acc_`` is tested before ``acc_``."""

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from hexfdi.config import ConfigError, SimConfig, sim_params
+from hexfdi.config import ConfigError, SimConfig, sim_params, validate_sim
 from hexfdi.sim import boom, pack, state
 from hexfdi.sim.airframe import AP_G
 from hexfdi.sim.atmosphere import scenario_seed_sequence
@@ -78,17 +78,22 @@ class SimResult:
 
 
 def _as_sim(cfg) -> tuple[SimConfig, str | None]:
+    """The sim section as a SimConfig (and the scenario id, if the config has one), validated
+    however it was made: composed without validation, or built in Python (the physics
+    parameter objects have no range checks of their own, hexfdi.config is the one)."""
     if isinstance(cfg, SimConfig):
-        return cfg, None
-    sid = None
-    try:
-        sid = str(cfg.scenario.id)
-    except Exception:  # noqa: BLE001 - a bare sim section carries no scenario id
-        sid = None
-    if hasattr(cfg, "sim"):
-        return sim_params(cfg), sid
-    raise ConfigError("simulate() needs a composed config or a SimConfig, got "
-                      f"{type(cfg).__name__}")
+        sim, sid = cfg, None
+    elif hasattr(cfg, "sim"):
+        try:
+            sid = str(cfg.scenario.id)
+        except Exception:  # noqa: BLE001 - a bare sim section carries no scenario id
+            sid = None
+        sim = sim_params(cfg)
+    else:
+        raise ConfigError("simulate() needs a composed config or a SimConfig, got "
+                          f"{type(cfg).__name__}")
+    validate_sim(sim)
+    return sim, sid
 
 
 def _frame(t: np.ndarray, rows: np.ndarray, columns: list[str]) -> pd.DataFrame:
@@ -166,7 +171,7 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None) -> Sim
         lost = VehicleLost((k_lost + 1) / fs, name, value, limit, unit, sid)
         n_keep = k_lost
     if lost is not None:
-        if getattr(sim, "on_divergence", "error") != "truncate" or n_keep == 0:
+        if sim.on_divergence != "truncate" or n_keep == 0:
             raise lost
         rec = rec[:n_keep]
         # the full-rate frame (rows t = 0, dt, …) ends with the record's last sample

@@ -8,6 +8,8 @@ quadrature), scipy's tf2ss + matrix exponential (Van Loan), and the check number
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +20,10 @@ from scipy import signal
 from scipy.integrate import quad
 from scipy.linalg import expm, solve_continuous_lyapunov, solve_discrete_lyapunov
 
-from hexfdi.sim.atmosphere import (
+sys.path.insert(0, str(Path(__file__).parent))
+from _params import gust_params, turbulence_params  # noqa: E402
+
+from hexfdi.sim.atmosphere import (  # noqa: E402
     N_NOISE,
     N_TURB_STATES,
     ConfigError,
@@ -140,12 +145,12 @@ def record(params, V=V0, dt=DT0, T=T_REC, seed=7, scenario="dryden-test"):
 
 @pytest.fixture(scope="module")
 def rec_severe():
-    return record(TurbulenceParams(level="severe"))
+    return record(turbulence_params(level="severe"))
 
 
 @pytest.fixture(scope="module")
 def rec_override():
-    return record(TurbulenceParams(level="severe", scale_length_override=0.6096))
+    return record(turbulence_params(level="severe", scale_length_override=0.6096))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -154,53 +159,53 @@ def rec_override():
 
 
 def test_intensities_reproduce_reference_numbers_at_5_m():
-    sev = dryden_intensities(TurbulenceParams(level="severe"))
+    sev = dryden_intensities(turbulence_params(level="severe"))
     assert sev.L_w == pytest.approx(5.0)
     assert sev.L_u == pytest.approx(36.6, abs=0.05) and sev.L_v == sev.L_u
     assert sev.sigma_w == pytest.approx(2.31, abs=0.006)
     assert sev.sigma_u == pytest.approx(4.49, abs=0.006) and sev.sigma_v == sev.sigma_u
     assert sev.sigma_u / sev.sigma_w == pytest.approx(1.941, abs=5e-4)
     assert sev.sigma_p == pytest.approx(1.8, abs=0.01)  # §4.1: σ_p ≈ 1.8 rad/s in severe
-    light = dryden_intensities(TurbulenceParams(level="light"))
+    light = dryden_intensities(turbulence_params(level="light"))
     assert light.sigma_w == pytest.approx(0.77, abs=0.003)
     assert light.sigma_u == pytest.approx(1.50, abs=0.005)
-    mod = dryden_intensities(TurbulenceParams(level="moderate"))
+    mod = dryden_intensities(turbulence_params(level="moderate"))
     assert mod.sigma_w == pytest.approx(1.543, abs=0.001)
-    assert dryden_intensities(TurbulenceParams(level="none")).sigma_w == 0.0
+    assert dryden_intensities(turbulence_params(level="none")).sigma_w == 0.0
 
 
 def test_w20_override_replaces_level_table_value():
-    assert dryden_intensities(TurbulenceParams(level="light", w20_kt=45.0)).sigma_w == \
-        pytest.approx(dryden_intensities(TurbulenceParams(level="severe")).sigma_w)
+    assert dryden_intensities(turbulence_params(level="light", w20_kt=45.0)).sigma_w == \
+        pytest.approx(dryden_intensities(turbulence_params(level="severe")).sigma_w)
 
 
 def test_scale_length_override_replaces_linear_scales_only():
-    base = dryden_intensities(TurbulenceParams())
-    ov = dryden_intensities(TurbulenceParams(scale_length_override=0.6096))
+    base = dryden_intensities(turbulence_params())
+    ov = dryden_intensities(turbulence_params(scale_length_override=0.6096))
     assert (ov.L_u, ov.L_v, ov.L_w) == (0.6096, 0.6096, 0.6096)
     assert ov.sigma_u == base.sigma_u and ov.sigma_w == base.sigma_w
 
 
 def test_levels_are_ordered_light_moderate_severe(rec_severe):
-    sig = [dryden_intensities(TurbulenceParams(level=lv)) for lv in ("light", "moderate",
+    sig = [dryden_intensities(turbulence_params(level=lv)) for lv in ("light", "moderate",
                                                                       "severe")]
     for name in ("sigma_u", "sigma_v", "sigma_w", "sigma_p"):
         vals = [getattr(s, name) for s in sig]
         assert vals[0] < vals[1] < vals[2]
-    stds = [record(TurbulenceParams(level=lv), T=60.0).std(axis=0) for lv in ("light",
+    stds = [record(turbulence_params(level=lv), T=60.0).std(axis=0) for lv in ("light",
                                                                               "moderate")]
     stds.append(rec_severe[:30000].std(axis=0))
     assert np.all(stds[0] < stds[1]) and np.all(stds[1] < stds[2])
 
 
 def test_no_turbulence_gives_exact_zeros():
-    out = record(TurbulenceParams(level="none"), T=2.0)
+    out = record(turbulence_params(level="none"), T=2.0)
     assert np.all(out == 0.0)
 
 
 def test_angular_off_gives_zero_rates_and_same_linear_components():
-    on = record(TurbulenceParams(angular=True), T=5.0)
-    off = record(TurbulenceParams(angular=False), T=5.0)
+    on = record(turbulence_params(angular=True), T=5.0)
+    off = record(turbulence_params(angular=False), T=5.0)
     assert np.all(off[:, 3:] == 0.0)
     np.testing.assert_array_equal(on[:, :3], off[:, :3])
 
@@ -212,7 +217,7 @@ def test_angular_off_gives_zero_rates_and_same_linear_components():
 
 @pytest.mark.parametrize("override", [None, 0.6096])
 def test_stationary_covariance_matches_quadrature_of_analytic_psd(override):
-    params = TurbulenceParams(scale_length_override=override)
+    params = turbulence_params(scale_length_override=override)
     tp = pack_turbulence(params)
     C = output_matrix(tp)
     Phi, F = np.empty((8, 8)), np.empty((8, 8))
@@ -228,7 +233,7 @@ def test_stationary_covariance_matches_quadrature_of_analytic_psd(override):
 @pytest.mark.parametrize("V", [1.0, 6.0, 12.0])
 def test_sampled_autocovariance_equals_continuous_at_any_step(dt, V):
     """Exact discretisation: R_k = C Φ^k P Cᵀ equals the continuous R(k·dt) for every dt."""
-    params = TurbulenceParams()
+    params = turbulence_params()
     tp = pack_turbulence(params)
     C = output_matrix(tp)
     Phi, F = np.empty((8, 8)), np.empty((8, 8))
@@ -244,7 +249,7 @@ def test_sampled_autocovariance_equals_continuous_at_any_step(dt, V):
 
 def test_transition_matches_van_loan_on_tf2ss_realisation():
     """Φ, Q_d of the (w, q) block vs scipy tf2ss + expm(Van Loan): same output statistics."""
-    params = TurbulenceParams(scale_length_override=0.6096)  # near-coincident poles
+    params = turbulence_params(scale_length_override=0.6096)  # near-coincident poles
     sc = dryden_intensities(params)
     V, dt = 6.0, 0.002
     Tw, Tq = sc.L_w / V, 4.0 * B_HUB / (math.pi * V)
@@ -282,7 +287,7 @@ def test_closed_form_transition_equals_matrix_exponential(override):
     (L_v = 3b/π or L_w = 4b/π, where partial fractions would divide by zero)."""
     from hexfdi.sim.atmosphere import I_G_V, I_G_W, I_L_V, I_L_W, I_LQ, I_LR, _block_matrices
 
-    tp = pack_turbulence(TurbulenceParams(scale_length_override=override))
+    tp = pack_turbulence(turbulence_params(scale_length_override=override))
     Phi, F = np.empty((8, 8)), np.empty((8, 8))
     A_v, _ = _block_matrices(tp[I_L_V], tp[I_G_V], tp[I_LR])
     A_w, _ = _block_matrices(tp[I_L_W], tp[I_G_W], tp[I_LQ])
@@ -293,7 +298,7 @@ def test_closed_form_transition_equals_matrix_exponential(override):
 
 
 def test_covariance_stays_stationary_while_airspeed_varies():
-    tp = pack_turbulence(TurbulenceParams())
+    tp = pack_turbulence(turbulence_params())
     Phi, F = np.empty((8, 8)), np.empty((8, 8))
     dryden_transition(6.0, DT0, tp, Phi, F)
     P0 = solve_discrete_lyapunov(Phi, F @ F.T)
@@ -306,7 +311,7 @@ def test_covariance_stays_stationary_while_airspeed_varies():
 
 def test_tiny_steps_keep_a_valid_noise_factor():
     """Q_d is nearly rank one at s = V dt → 0; the pivoted factor must stay finite and exact."""
-    tp = pack_turbulence(TurbulenceParams())
+    tp = pack_turbulence(turbulence_params())
     Phi, F = np.empty((8, 8)), np.empty((8, 8))
     for dt in (1e-6, 1e-5, 1e-4):
         dryden_transition(1.0, dt, tp, Phi, F)
@@ -324,7 +329,7 @@ def _ref_transition(tp, V, dt):
 
 
 def test_airspeed_is_floored_at_min_airspeed():
-    tp = pack_turbulence(TurbulenceParams(min_airspeed=1.0))
+    tp = pack_turbulence(turbulence_params(min_airspeed=1.0))
     a, b = (np.empty((8, 8)), np.empty((8, 8))), (np.empty((8, 8)), np.empty((8, 8)))
     dryden_transition(0.0, DT0, tp, *a)
     dryden_transition(1.0, DT0, tp, *b)
@@ -333,7 +338,7 @@ def test_airspeed_is_floored_at_min_airspeed():
 
 
 def test_initial_state_is_drawn_from_stationary_distribution():
-    params = TurbulenceParams()
+    params = turbulence_params()
     tp = pack_turbulence(params)
     noise = turbulence_noise(11, "init", 40000 - 1)
     x = np.empty(8)
@@ -355,7 +360,7 @@ def test_initial_state_is_drawn_from_stationary_distribution():
 
 
 def test_600s_variances_within_5pct_override_scales(rec_override):
-    params = TurbulenceParams(scale_length_override=0.6096)
+    params = turbulence_params(scale_length_override=0.6096)
     ref = analytic_variance(params, V0)
     var = rec_override.var(axis=0)
     for i, k in enumerate(CHANNELS):
@@ -366,7 +371,7 @@ def test_600s_variances_default_scales(rec_severe):
     """p, q, r within 5 %. u, v, w hold only ~100 (u, v) and ~700 (w) correlation lengths in
     600 s at 6 m/s, so their sample variance has a standard error of 14 / 11 / 4 %; they are
     checked at 3 standard errors here and to 5 % in the slow ensemble test."""
-    params = TurbulenceParams()
+    params = turbulence_params()
     ref = analytic_variance(params, V0)
     se = variance_rel_se(params, V0, T_REC)
     var = rec_severe.var(axis=0)
@@ -378,7 +383,7 @@ def test_600s_variances_default_scales(rec_severe):
 @pytest.mark.slow
 def test_ensemble_variances_within_5pct_default_scales():
     """40 independent 600 s records (24 000 s): standard error of u's variance 2.3 %."""
-    params = TurbulenceParams()
+    params = turbulence_params()
     ref = analytic_variance(params, V0)
     acc = np.zeros(6)
     n_rec = 40
@@ -392,7 +397,7 @@ def test_ensemble_variances_within_5pct_default_scales():
 @pytest.mark.parametrize("dt", [0.001, 0.005])
 def test_variance_is_independent_of_step(dt, rec_override):
     """Same 600 s at dt = 1 and 5 ms (2 ms is the fixture): variances agree with σ² to 5 %."""
-    params = TurbulenceParams(scale_length_override=0.6096)
+    params = turbulence_params(scale_length_override=0.6096)
     ref = analytic_variance(params, V0)
     var = record(params, dt=dt, scenario=f"dt-{dt}").var(axis=0)
     var2 = rec_override.var(axis=0)
@@ -422,7 +427,7 @@ def test_welch_spectra_within_10pct_of_analytic(override, rec_severe, rec_overri
     """Resolved band: 0.2 Hz (3 bins of the 16.4 s Hann segments, above the leakage-biased first
     bins) to fs/20 = 25 Hz, where the aliased tail of the ω⁻² spectra is < 1 %. Each band averages ≥ 40 bins of the ratio, so the
     per-band standard error (≈ 72 segments) is about 2.5 %."""
-    params = TurbulenceParams(scale_length_override=override)
+    params = turbulence_params(scale_length_override=override)
     rec = rec_severe if override is None else rec_override
     psd = analytic_psd(params, V0)
     fs = 1.0 / DT0
@@ -440,8 +445,8 @@ def test_welch_spectra_within_10pct_of_analytic(override, rec_severe, rec_overri
 
 
 def test_same_seed_and_id_give_identical_turbulence():
-    a = record(TurbulenceParams(), T=5.0, seed=3, scenario="train-healthy-4-2")
-    b = record(TurbulenceParams(), T=5.0, seed=3, scenario="train-healthy-4-2")
+    a = record(turbulence_params(), T=5.0, seed=3, scenario="train-healthy-4-2")
+    b = record(turbulence_params(), T=5.0, seed=3, scenario="train-healthy-4-2")
     np.testing.assert_array_equal(a, b)
 
 
@@ -458,8 +463,8 @@ def test_different_ids_seeds_and_streams_are_independent():
 
 
 def test_different_ids_give_uncorrelated_turbulence_records(rec_override):
-    other = record(TurbulenceParams(scale_length_override=0.6096), scenario="another-scenario")
-    se = variance_rel_se(TurbulenceParams(scale_length_override=0.6096), V0, T_REC)
+    other = record(turbulence_params(scale_length_override=0.6096), scenario="another-scenario")
+    se = variance_rel_se(turbulence_params(scale_length_override=0.6096), V0, T_REC)
     for i, k in enumerate(CHANNELS):
         r = np.corrcoef(rec_override[:, i], other[:, i])[0, 1]
         # SE of the cross-correlation of two independent records = SE(variance)/√2
@@ -500,7 +505,7 @@ def test_hub_turbulence_is_cg_velocity_plus_omega_cross_r():
 def test_q_and_r_are_the_specified_filters_of_w_and_v(override):
     """q = −(s/V)/(1 + (4b/πV)s)·w and r = +(s/V)/(1 + (3b/πV)s)·v (§4.1, variant "-q+r"):
     the recorded w, v passed through those filters (bilinear, scipy) reproduce q, r."""
-    rec = record(TurbulenceParams(scale_length_override=override), T=120.0)
+    rec = record(turbulence_params(scale_length_override=override), T=120.0)
     n0 = int(5.0 / DT0)  # the reference filter starts from rest
     for iy, ix, T, sign in ((4, 2, 4.0 * B_HUB / (math.pi * V0), -1.0),
                             (5, 1, 3.0 * B_HUB / (math.pi * V0), 1.0)):
@@ -515,7 +520,7 @@ def test_front_hub_sees_the_frozen_field_ahead(signs, expect):
     """With "-q+r", w at the front hub minus w at the CG follows +x·∂w/∂x = x·ẇ/V (Taylor's
     frozen field): positively correlated with the central difference of w over ±T_q (the
     white-noise-like small scales of w keep the coefficient near 0.3, far above its SE 0.01)."""
-    rec = record(TurbulenceParams(scale_length_override=0.6096, angular_signs=signs), T=120.0)
+    rec = record(turbulence_params(scale_length_override=0.6096, angular_signs=signs), T=120.0)
     r_hub = _hubs()
     hub = np.empty((rec.shape[0], 6, 3))
     out = np.empty((6, 3))
@@ -539,7 +544,7 @@ def test_front_hub_sees_the_frozen_field_ahead(signs, expect):
 def _gust(**kw):
     base = {"kind": "one_minus_cosine", "magnitude": 10.0, "direction": (-1.0, 0.0, 0.0)}
     base.update(kw)
-    return pack_gust(GustParams(**base))
+    return pack_gust(gust_params(**base))
 
 
 def test_gust_profile_at_knots_and_window():
@@ -581,7 +586,7 @@ def test_gust_vector_is_magnitude_times_normalised_direction():
 
 
 def test_no_gust_kind_gives_zero():
-    gp = pack_gust(GustParams(kind="none", magnitude=10.0))
+    gp = pack_gust(gust_params(kind="none", magnitude=10.0))
     assert all(gust_speed(t, gp) == 0.0 for t in (0.0, 3.0, 5.0, 7.0))
 
 
@@ -592,7 +597,7 @@ def test_no_gust_kind_gives_zero():
 
 def test_zero_gust_direction_is_rejected():
     with pytest.raises(ConfigError, match="gust.direction"):
-        GustParams(kind="one_minus_cosine", magnitude=5.0, direction=(0.0, 0.0, 0.0))
+        gust_params(kind="one_minus_cosine", magnitude=5.0, direction=(0.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize("field,value", [("rise", 0.0), ("fall", -1.0), ("hold", -0.1),
@@ -602,16 +607,16 @@ def test_zero_gust_direction_is_rejected():
 def test_bad_gust_fields_name_field_and_value(field, value):
     kw = {"kind": "one_minus_cosine", "magnitude": 5.0, field: value}
     with pytest.raises(ConfigError, match=f"gust.{field}"):
-        GustParams(**kw)
+        gust_params(**kw)
 
 
 @given(st.floats(allow_nan=True, allow_infinity=True))
-def test_altitude_validator_accepts_exactly_the_low_altitude_range(h):
-    if math.isfinite(h) and 0.0 < h <= 304.8:
-        assert TurbulenceParams(altitude=h).altitude == h
+def test_altitude_validator_accepts_exactly_the_low_altitude_range_from_half_a_metre(h):
+    if math.isfinite(h) and 0.5 <= h <= 304.8:
+        assert turbulence_params(altitude=h).altitude == h
     else:
-        with pytest.raises(ConfigError, match=r"turbulence.altitude = .* allowed range \(0"):
-            TurbulenceParams(altitude=h)
+        with pytest.raises(ConfigError, match=r"turbulence.altitude = .* allowed range \[0.5"):
+            turbulence_params(altitude=h)
 
 
 @pytest.mark.parametrize("kw,field", [({"level": "extreme"}, "level"),
@@ -623,7 +628,7 @@ def test_altitude_validator_accepts_exactly_the_low_altitude_range(h):
                                       ({"w20_kt": -5.0}, "w20_kt")])
 def test_bad_turbulence_fields_name_field(kw, field):
     with pytest.raises(ConfigError, match=f"turbulence.{field}"):
-        TurbulenceParams(**kw)
+        turbulence_params(**kw)
 
 
 def test_noise_arguments_are_validated():

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +16,11 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from hexfdi.config import ConfigError
-from hexfdi.sim.boom import (
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _params import boom_params  # noqa: E402
+
+from hexfdi.sim.boom import (  # noqa: E402
     MC_I0,
     MC_MASS,
     MC_OMEGA,
@@ -102,17 +108,17 @@ def static_strains(p: BoomParams, loads, f_cg, omega=(0.0, 0.0, 0.0), omega_dot=
 ])
 def test_bad_boom_parameter_names_the_field(field, value):
     with pytest.raises(ConfigError, match=rf"boom\.{field} = "):
-        BoomParams(**{field: value})
+        boom_params(**{field: value})
 
 
 @given(st.floats(max_value=0.0, allow_nan=False))
 def test_non_positive_EI_always_rejected(v):
     with pytest.raises(ConfigError, match=r"boom\.EI"):
-        BoomParams(EI=v)
+        boom_params(EI=v)
 
 
 def test_section_properties_match_table5():
-    p = BoomParams()
+    p = boom_params()
     assert p.mass_per_length == pytest.approx(0.2008, rel=1e-3)
     # EI = 179 N m² with I from the section implies E ≈ 70 GPa (aluminium): Table 5 is consistent
     assert p.EI / p.second_moment == pytest.approx(70.0e9, rel=0.01)
@@ -124,7 +130,7 @@ def test_section_properties_match_table5():
 
 
 def test_ritz_matrices_equal_quadrature_of_kinetic_and_strain_energy():
-    p = BoomParams(tip_rotary_inertia=1e-5)
+    p = boom_params(tip_rotary_inertia=1e-5)
     M, K = ritz_matrices(p)
     mL, L = p.mass_per_length * p.length, p.length
     pw = (2, 3)
@@ -141,7 +147,7 @@ def test_ritz_matrices_equal_quadrature_of_kinetic_and_strain_energy():
 
 @pytest.mark.parametrize("tip_mass", [0.0, 0.05, 0.075, 0.10])
 def test_first_frequency_matches_closed_form_cantilever_with_tip_mass(tip_mass):
-    p = BoomParams(tip_mass=tip_mass)
+    p = boom_params(tip_mass=tip_mass)
     w_exact = exact_cantilever_tip_mass_omegas(p, 2)
     w_ritz = ritz_modes(p).omega
     assert w_ritz[0] == pytest.approx(w_exact[0], rel=0.01)
@@ -149,7 +155,7 @@ def test_first_frequency_matches_closed_form_cantilever_with_tip_mass(tip_mass):
 
 
 def test_first_frequency_project_default_is_93_hz_and_lumped_formula_agrees():
-    p = BoomParams()
+    p = boom_params()
     f1 = ritz_modes(p).freq_hz[0]
     assert f1 == pytest.approx(93.2, abs=0.1)  # physics-reference §3.4 table
     k = 3 * p.EI / p.length**3
@@ -161,19 +167,19 @@ def test_first_frequency_project_default_is_93_hz_and_lumped_formula_agrees():
 def test_second_frequency_is_an_upper_bound_within_stated_tolerance(tip_mass):
     # Stated tolerance: the 2-term Ritz f₂ is an upper bound, at most 40 % high for M_t ≥ 0.05 kg
     # (34 % at the default 0.075 kg); it only shapes the sub-ms strain response.
-    p = BoomParams(tip_mass=tip_mass)
+    p = boom_params(tip_mass=tip_mass)
     w2_exact = exact_cantilever_tip_mass_omegas(p, 2)[1]
     w2 = ritz_modes(p).omega[1]
     assert w2_exact < w2 < 1.40 * w2_exact
 
 
 def test_second_ritz_mode_lies_near_1500_hz():
-    assert ritz_modes(BoomParams()).freq_hz[1] == pytest.approx(1492.0, rel=0.01)
+    assert ritz_modes(boom_params()).freq_hz[1] == pytest.approx(1492.0, rel=0.01)
 
 
 @pytest.mark.parametrize("tip_mass,jt", [(0.0, 0.0), (0.075, 0.0), (0.10, 2e-5)])
 def test_ritz_modes_orthogonal_to_machine_precision(tip_mass, jt):
-    m = ritz_modes(BoomParams(tip_mass=tip_mass, tip_rotary_inertia=jt))
+    m = ritz_modes(boom_params(tip_mass=tip_mass, tip_rotary_inertia=jt))
     for A in (m.M_modal, m.K_modal):
         off = abs(A[0, 1]) + abs(A[1, 0])
         assert off / np.max(np.abs(np.diag(A))) < 1e-12
@@ -181,7 +187,7 @@ def test_ritz_modes_orthogonal_to_machine_precision(tip_mass, jt):
 
 
 def test_mode_shapes_satisfy_clamped_root_and_unit_tip():
-    V = ritz_modes(BoomParams()).coeffs
+    V = ritz_modes(boom_params()).coeffs
     assert np.allclose(phi(V, 0.0), 0.0) and np.allclose(dphi(V, 0.0), 0.0)
     assert np.allclose(phi(V, 1.0), 1.0, atol=1e-14)
     # physics-reference §3.4: φ₁ = 1.517ξ² − 0.517ξ³, φ₁″(0) = 3.03
@@ -195,7 +201,7 @@ def test_mode_shapes_satisfy_clamped_root_and_unit_tip():
 
 
 def test_static_tip_force_gives_cantilever_deflection_and_root_strain():
-    p = BoomParams()
+    p = boom_params()
     F = 4.0  # N, down (+z) on every tip
     x, eo, _, pk = static_strains(p, hover_loads(-F * np.ones(6)), np.zeros(3))
     w_tip = x.reshape(6, 8)[:, 0] + x.reshape(6, 8)[:, 1]
@@ -204,7 +210,7 @@ def test_static_tip_force_gives_cantilever_deflection_and_root_strain():
 
 
 def test_static_tip_force_is_reached_by_the_discrete_propagation():
-    p = BoomParams(damping_ratio=0.05)
+    p = boom_params(damping_ratio=0.05)
     pk = pack_boom(p, 2e-3)
     Q = np.zeros(24)
     boom_generalised_forces(hover_loads(-4.0 * np.ones(6)), np.zeros(3), np.zeros(3),
@@ -218,7 +224,7 @@ def test_static_tip_force_is_reached_by_the_discrete_propagation():
 
 
 def test_healthy_hover_root_strain_is_minus_T_L_a_over_2EI_without_weight():
-    p = BoomParams()
+    p = boom_params()
     T = np.array([4.9, 5.1, 4.7, 5.3, 4.95, 5.05])  # N per rotor
     _, eo, ei, _ = static_strains(p, hover_loads(T), np.zeros(3))  # boom and tip weight off
     assert np.allclose(eo, -T * p.length * (p.outer / 2) / p.EI, rtol=0.01)
@@ -229,7 +235,7 @@ def test_healthy_hover_root_strain_is_minus_T_L_a_over_2EI_without_weight():
 
 @pytest.mark.parametrize("mass,table_ue", [(2.0, 26.0), (3.0, 45.0), (4.0, 63.0)])
 def test_hover_strain_net_of_weight_matches_reference_table(mass, table_ue):
-    p = BoomParams()
+    p = boom_params()
     T = mass * G / 6
     _, eo, _, _ = static_strains(p, hover_loads(T * np.ones(6)), np.array([0.0, 0.0, -G]))
     # exact Euler–Bernoulli root moment: (−T + M_t g) L + m′ g L²/2 (weight is +z)
@@ -243,7 +249,7 @@ def test_hover_strain_net_of_weight_matches_reference_table(mass, table_ue):
 
 
 def test_in_plane_strain_from_tip_torque_and_tip_force():
-    p = BoomParams()
+    p = boom_params()
     s = np.array([1, -1, 1, -1, 1, -1.0])
     Qr = 0.08  # N m, rotor torque; reaction on the boom s_i Q_i about body z
     _, eo, ei, _ = static_strains(p, hover_loads(np.zeros(6), s * Qr), np.zeros(3))
@@ -260,7 +266,7 @@ def test_in_plane_strain_from_tip_torque_and_tip_force():
 
 
 def test_out_of_plane_tip_moment_bends_like_a_pure_moment():
-    p = BoomParams()
+    p = boom_params()
     Mb = 0.05  # N m about +e_v: rotates the tip section by −w′, i.e. bends the tip up
     loads = np.zeros((6, 8))
     loads[:, 3] = -np.sin(BETA) * Mb
@@ -271,14 +277,14 @@ def test_out_of_plane_tip_moment_bends_like_a_pure_moment():
 
 def test_steady_yaw_rate_loads_booms_in_plane_only_via_tip_moment_not_force():
     # centrifugal load is axial (along e1): no bending, no strain
-    p = BoomParams()
+    p = boom_params()
     _, eo, ei, _ = static_strains(p, np.zeros((6, 8)), np.zeros(3), omega=np.array([0, 0, 3.0]))
     assert np.allclose(eo, 0.0, atol=1e-15) and np.allclose(ei, 0.0, atol=1e-15)
 
 
 def test_yaw_acceleration_bends_booms_in_plane_with_the_closed_form():
     # ṙ = α: distributed load −m′ α (r_root + x) along e_v, tip load −M_t α R_arm
-    p = BoomParams()
+    p = boom_params()
     alpha = 20.0
     _, _, ei, _ = static_strains(p, np.zeros((6, 8)), np.zeros(3),
                                  omega_dot=np.array([0, 0, alpha]))
@@ -301,7 +307,7 @@ def test_yaw_acceleration_bends_booms_in_plane_with_the_closed_form():
 
 
 def test_free_decay_has_the_modal_frequency_and_damping():
-    p = BoomParams(damping_ratio=0.02)
+    p = boom_params(damping_ratio=0.02)
     dt = 1e-4
     pk = pack_boom(p, dt)
     x = np.zeros(N_BOOM_STATES)
@@ -321,7 +327,7 @@ def test_free_decay_has_the_modal_frequency_and_damping():
 
 
 def test_boom_step_in_place_equals_out_of_place():
-    pk = pack_boom(BoomParams(), 2e-3)
+    pk = pack_boom(boom_params(), 2e-3)
     rng = np.random.default_rng(1)
     x = rng.normal(size=N_BOOM_STATES) * 1e-5
     Q = rng.normal(size=24)
@@ -332,7 +338,7 @@ def test_boom_step_in_place_equals_out_of_place():
 
 
 def test_rhs_and_accel_agree_with_the_modal_equations():
-    pk = pack_boom(BoomParams(), 2e-3)
+    pk = pack_boom(boom_params(), 2e-3)
     rng = np.random.default_rng(2)
     x = rng.normal(size=N_BOOM_STATES) * 1e-5
     Q = rng.normal(size=24)
@@ -417,7 +423,7 @@ def _physical_loads(p, loads, f_cg, omega, omega_dot):
 
 
 def test_exact_propagation_matches_tiny_step_rk4_for_forced_base_excited_booms():
-    p = BoomParams(tip_rotary_inertia=1e-5)
+    p = boom_params(tip_rotary_inertia=1e-5)
     dt, n_steps = 2e-3, 100  # 0.2 s
     pk = pack_boom(p, dt)
     modes = ritz_modes(p)
@@ -469,7 +475,7 @@ def _smooth_history(t, rng_phases):
 
 
 def _run_smooth(dt, T_end, phases, average=True):
-    p = BoomParams()
+    p = boom_params()
     pk = pack_boom(p, dt)
     n = round(T_end / dt)
     x = np.zeros(N_BOOM_STATES)
@@ -507,7 +513,7 @@ def test_half_step_run_changes_root_strain_by_less_than_one_percent(average):
 
 
 def test_tip_accelerometer_reads_rigid_body_kinematics_at_the_tip():
-    p = BoomParams()
+    p = boom_params()
     pk = pack_boom(p, 2e-3)
     x = np.zeros(N_BOOM_STATES)
     etadd = np.zeros(24)
@@ -522,7 +528,7 @@ def test_tip_accelerometer_reads_rigid_body_kinematics_at_the_tip():
 
 
 def test_tip_accelerometer_includes_elastic_acceleration_from_finite_differences():
-    p = BoomParams()
+    p = boom_params()
     dt = 1e-5
     pk = pack_boom(p, dt)
     x = np.zeros(N_BOOM_STATES)
@@ -553,7 +559,7 @@ def test_tip_accelerometer_includes_elastic_acceleration_from_finite_differences
 
 
 def test_static_state_has_no_elastic_hub_force_and_a_tiny_moment():
-    p = BoomParams()
+    p = boom_params()
     T = 3.0 * G / 6
     x, _, _, pk = static_strains(p, hover_loads(T * np.ones(6)), np.array([0, 0, -G]))
     etadd = np.zeros(24)
@@ -572,7 +578,7 @@ def test_static_state_has_no_elastic_hub_force_and_a_tiny_moment():
 
 def test_hub_reaction_elastic_force_balances_modal_momentum():
     # ΔF = −Σ∫dm ü: for an elastic acceleration alone, it equals −Σ_k I0_k η̈_k n_k
-    p = BoomParams(tip_mass=0.0)
+    p = boom_params(tip_mass=0.0)
     pk = pack_boom(p, 2e-3)
     x = np.zeros(N_BOOM_STATES)
     etadd = np.zeros(24)
@@ -598,7 +604,7 @@ def _hub_reaction_history(step_at=None, T_end=1.0, dt=2e-3):
             loads[0, 2] *= 0.5  # rotor 1 loses half its thrust within one step
         return loads, f_cg, om, omd
 
-    pk = pack_boom(BoomParams(), dt)
+    pk = pack_boom(boom_params(), dt)
     x = None
     Qs, Q, etadd = np.zeros((3, 24)), np.zeros(24), np.zeros(24)
     F, M, F0, M0 = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
@@ -644,7 +650,7 @@ def test_hub_reaction_rings_after_a_thrust_step_and_averages_out():
 
 
 def test_static_response_helper_matches_modal_stiffness():
-    modal = modal_table(BoomParams())
+    modal = modal_table(boom_params())
     Q = np.arange(24.0)
     eta = static_modal_response(Q, modal)
     assert np.allclose(eta * modal[:, MC_MASS] * modal[:, MC_OMEGA] ** 2, Q.reshape(6, 4))
@@ -655,12 +661,12 @@ def test_from_config_uses_table5_values_and_the_vehicle_arm():
 
     p = BoomParams.from_config(BoomConfig(), VehicleConfig())
     assert p.r_root == pytest.approx(0.3048 - 0.2617) and p.plane_offset == 0.03
-    assert p == BoomParams()
+    assert p == boom_params() and (p.length, p.EI, p.tip_mass) == (0.2617, 179.0, 0.075)
 
 
 @pytest.mark.parametrize("dt", [1e-4, 2e-3, 1e-2])
 def test_transition_is_stable_for_any_step(dt):
-    pk = pack_boom(BoomParams(), dt)
+    pk = pack_boom(boom_params(), dt)
     for k in range(4):
         lam = np.abs(np.linalg.eigvals(pk.Phi[k]))
         z, w = pk.modal[k, 2], pk.modal[k, MC_OMEGA]
@@ -669,4 +675,4 @@ def test_transition_is_stable_for_any_step(dt):
 
 def test_non_positive_step_is_rejected():
     with pytest.raises(ConfigError, match=r"integrator\.dt"):
-        pack_boom(BoomParams(), 0.0)
+        pack_boom(boom_params(), 0.0)

@@ -36,7 +36,8 @@ NOISE_OFF = ["sim.sensors.strain_noise=0", "sim.sensors.accel_noise=0", "sim.sen
 STRAIN = [f"strain_out_{i}" for i in range(1, 7)]
 THRUST = [f"thrust_{i}" for i in range(1, 7)]
 OMEGA = [f"omega_{i}" for i in range(1, 7)]
-BOOM = BoomParams()  # paper Table 5 + the project tip mass (the simulator's defaults)
+_SIM = sim_params(compose())  # the default configuration: paper Table 5 + our tip mass
+BOOM = BoomParams.from_config(_SIM.boom, _SIM.vehicle)
 KAPPA = BOOM.outer / 2.0 / BOOM.EI  # root strain per N m of root bending moment, (a/2)/EI
 
 

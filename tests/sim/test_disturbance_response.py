@@ -344,7 +344,8 @@ def test_post_fault_strains_are_cantilever_statics_of_the_faulted_trim_loads(rot
     of the strain is pinned in tests/sim/test_fidelity.py (H5)."""
     from hexfdi.sim.boom import BoomParams
 
-    bp = BoomParams()
+    sim = sim_params(compose())
+    bp = BoomParams.from_config(sim.boom, sim.vehicle)
     kappa = bp.outer / 2.0 / bp.EI
 
     def ritz_strain(thrust, m_tip, f_z):

@@ -37,6 +37,7 @@ from hexfdi.sim.atmosphere import (
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _inflow_jacobian import central_difference_inflow_jacobian  # noqa: E402
+from _params import turbulence_params  # noqa: E402
 
 V_TURB = 6.0  # m/s, the study's reference speed
 
@@ -96,7 +97,7 @@ def test_scale_length_override_moves_the_dryden_corner_to_v_over_l(override):
     faster). Per scale L: step dt = L/(50 V) (at most 2 ms), Welch segments of ≥ 40 corner
     periods, 25 segments; fitted band 0.2–10 × the corner (above the leakage of the first
     bins)."""
-    params = TurbulenceParams(level="severe", scale_length_override=override)
+    params = turbulence_params(level="severe", scale_length_override=override)
     sc = dryden_intensities(params)
     for col, L, shape in ((0, sc.L_u, "u"), (1, sc.L_v, "vw"), (2, sc.L_w, "vw")):
         w_c = V_TURB / L
@@ -114,8 +115,8 @@ def test_override_reaches_every_filter_that_the_reference_scales_with_l():
     the q, r corners stay at πV/(4b), πV/(3b). Tolerance 5 % (600 s records, σ estimate error
     ≈ 1–2 % for p)."""
     dt, T = 0.002, 600.0
-    base = _dryden_series(TurbulenceParams(level="severe"), dt, T)
-    lit = _dryden_series(TurbulenceParams(level="severe", scale_length_override=0.6096), dt, T)
+    base = _dryden_series(turbulence_params(level="severe"), dt, T)
+    lit = _dryden_series(turbulence_params(level="severe", scale_length_override=0.6096), dt, T)
     sd_b, sd_l = base.std(axis=0), lit.std(axis=0)
     assert sd_l[3] / sd_b[3] == pytest.approx((5.0 / 0.6096) ** (1.0 / 3.0), rel=0.05)
     # σ_w is kept altitude-based: the 600 s estimate of the 36.6 m u, v series is coarse (its

@@ -5,7 +5,7 @@ for them, and meet the rotor losses they can (octocopter) or cannot (quadcopter)
 import numpy as np
 import pytest
 
-from hexfdi.config import ConfigError, VehicleConfig, compose
+from hexfdi.config import ConfigError, SimConfig, VehicleConfig, compose, validate_sim
 from hexfdi.sim.layout import VehicleLayout
 from hexfdi.sim.simulate import VehicleLost, simulate_detailed
 
@@ -47,9 +47,11 @@ def test_the_quadcopter_x_has_its_rotors_on_the_diagonals_with_diagonal_pairs_sp
     ("rotor_azimuth_offset_deg", 60.0, r"rotor_azimuth_offset_deg = 60.0 is outside .*\[0, 60\)"),
 ])
 def test_a_bad_layout_field_is_one_line_naming_field_value_and_range(field, value, msg):
-    v = VehicleConfig(**{field: value})
-    with pytest.raises(ConfigError, match=msg):
-        VehicleLayout.from_config(v)
+    """Checked by the config validator, the one place (VehicleLayout.from_config trusts it)."""
+    sim = SimConfig(vehicle=VehicleConfig(**{field: value}))
+    with pytest.raises(ConfigError, match=msg) as e:
+        validate_sim(sim)
+    assert "\n" not in str(e.value)
 
 
 def test_the_config_validator_takes_rotor_counts_4_to_12_and_rejects_others():

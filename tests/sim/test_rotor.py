@@ -11,13 +11,14 @@ from hexfdi.sim import rotor as ro
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _inflow_jacobian import central_difference_inflow_jacobian  # noqa: E402
+from _params import rotor_params  # noqa: E402
 
 RPM = 2.0 * math.pi / 60.0
 
 
 @pytest.fixture(scope="module")
 def rp():
-    return ro.pack_rotor_params(ro.RotorParams())
+    return ro.pack_rotor_params(rotor_params())
 
 
 @pytest.fixture(scope="module")
@@ -235,16 +236,17 @@ def test_vertical_gust_step_keeps_dynamic_inflow_bounded(rp, tab, hover_omegas, 
 
 
 def test_rotor_params_reject_bad_values_naming_the_field():
-    with pytest.raises(ValueError, match="rotor.radius"):
-        ro.RotorParams(radius=-0.1)
-    with pytest.raises(ValueError, match="rotor.cl_max"):
-        ro.RotorParams(cl_max=0.0)
+    with pytest.raises(ValueError, match="sim.rotor.radius"):
+        rotor_params(radius=-0.1)
+    with pytest.raises(ValueError, match="sim.rotor.cl_max"):
+        rotor_params(cl_max=0.0)
 
 
-def test_rotor_params_from_config_defaults_match():
-    cfg = pytest.importorskip("hexfdi.config")
-    p = ro.RotorParams.from_config(cfg.RotorConfig(), rho=1.225)
-    assert p == ro.RotorParams()
+def test_rotor_params_from_config_take_the_config_values():
+    from hexfdi.config import RotorConfig
+
+    p = ro.RotorParams.from_config(RotorConfig(), rho=1.225)
+    assert p == rotor_params() and (p.radius, p.n_blades, p.rho) == (0.127, 2, 1.225)
 
 
 @pytest.mark.parametrize("inflow", ["peters_he", "pitt_peters"])

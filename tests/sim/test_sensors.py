@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +14,7 @@ from hypothesis import strategies as st
 from hexfdi.config import ConfigError, SensorsConfig
 from hexfdi.sim.sensors import (
     MPU6000_ACCEL_DENSITY,
+    MPU6000_GYRO_DENSITY,
     SensorParams,
     add_noise,
     anti_alias_resample,
@@ -23,6 +26,9 @@ from hexfdi.sim.sensors import (
     output_times,
     resample,
 )
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _params import sensor_params  # noqa: E402
 
 G = 9.81
 DT = 2e-3  # the project's integrator step
@@ -140,9 +146,9 @@ def test_negative_noise_level_is_rejected():
     with pytest.raises(ConfigError):
         add_noise(np.zeros(3), -1.0, 0.0, np.random.default_rng(0))
     with pytest.raises(ConfigError, match=r"sensors\.gyro_noise"):
-        SensorParams(gyro_noise=-1e-3)
+        sensor_params(gyro_noise=-1e-3)
     with pytest.raises(ConfigError, match=r"sensors\.fs"):
-        SensorParams(fs=0.0)
+        sensor_params(fs=0.0)
 
 
 def test_noise_density_conversion_matches_block_averaged_white_noise():
@@ -156,18 +162,25 @@ def test_noise_density_conversion_matches_block_averaged_white_noise():
     assert yk.std() == pytest.approx(noise_rms_from_density(N, 10.0), rel=0.03)
 
 
-def test_default_imu_noise_follows_the_mpu6000_datasheet():
-    sp = SensorParams()
-    assert sp.accel_noise == pytest.approx(400e-6 * 9.80665 * math.sqrt(5.0), rel=1e-12)
-    assert sp.gyro_noise == pytest.approx(math.radians(0.005) * math.sqrt(5.0), rel=1e-12)
+def test_default_imu_noise_is_the_mpu6000_datasheet_density_at_10_hz_to_two_figures():
+    """The config's levels (hexfdi.config.SensorsConfig, the one source) round the datasheet
+    densities at fs = 10 Hz: 8.8e-3 against 8.771e-3 m/s², 1.95e-4 against 1.951e-4 rad/s."""
+    sp = sensor_params()
+    assert sp.fs == 10.0
+    assert sp.accel_noise == pytest.approx(noise_rms_from_density(MPU6000_ACCEL_DENSITY, 10.0),
+                                           rel=0.004)
+    assert sp.accel_noise == sp.tip_accel_noise
+    assert sp.gyro_noise == pytest.approx(noise_rms_from_density(MPU6000_GYRO_DENSITY, 10.0),
+                                          rel=0.001)
     assert 0.2e-6 <= sp.strain_noise <= 1e-6
+    assert sp.strain_bias == sp.accel_bias == sp.gyro_bias == 0.0  # tared and zeroed
 
 
 def test_sensor_errors_touch_only_sensor_channels_and_are_per_channel_reproducible():
     n = 50
     chans = {"t": np.arange(n) / 10, "strain_out_1": np.full(n, -3e-5), "acc_z": np.full(n, -G),
              "tip_acc_z_3": np.full(n, -G), "gyro_q": np.zeros(n), "thrust_1": np.full(n, 5.0)}
-    sp = SensorParams()
+    sp = sensor_params()
     a = apply_sensor_errors(chans, sp, seed=42)
     assert np.array_equal(a["t"], chans["t"]) and np.array_equal(a["thrust_1"], chans["thrust_1"])
     for k in ("strain_out_1", "acc_z", "tip_acc_z_3", "gyro_q"):
@@ -177,13 +190,13 @@ def test_sensor_errors_touch_only_sensor_channels_and_are_per_channel_reproducib
     assert np.array_equal(a["acc_z"], b["acc_z"])
     assert not np.array_equal(apply_sensor_errors(chans, sp, seed=43)["acc_z"], a["acc_z"])
     # tip accelerometers use their own level, not the IMU one
-    quiet = SensorParams(accel_noise=0, accel_bias=0, tip_accel_noise=1.0, tip_accel_bias=0)
+    quiet = sensor_params(accel_noise=0, accel_bias=0, tip_accel_noise=1.0, tip_accel_bias=0)
     q = apply_sensor_errors(chans, quiet, seed=1)
     assert np.array_equal(q["acc_z"], chans["acc_z"]) and q["tip_acc_z_3"].std() > 0.3
 
 
 def test_bias_is_constant_within_a_channel():
-    sp = SensorParams(strain_noise=0.0, strain_bias=1e-6)
+    sp = sensor_params(strain_noise=0.0, strain_bias=1e-6)
     out = apply_sensor_errors({"strain_out_2": np.zeros(30)}, sp, seed=3)["strain_out_2"]
     assert np.all(out == out[0]) and out[0] != 0.0
     assert np.array_equal(channel_rng(3, "x").standard_normal(4),

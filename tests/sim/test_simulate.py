@@ -59,10 +59,10 @@ def test_run_writes_one_parquet(tmp_path):
 
 
 def _boom_constants():
-    from hexfdi.config import BoomConfig
+    from hexfdi.config import BoomConfig, VehicleConfig
     from hexfdi.sim.boom import BoomParams
 
-    bp = BoomParams.from_config(BoomConfig())
+    bp = BoomParams.from_config(BoomConfig(), VehicleConfig())
     return bp, bp.length, bp.outer / 2.0, bp.EI
 
 
