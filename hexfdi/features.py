@@ -1,5 +1,6 @@
 """Window statistics of the strain signals: the one windowing function shared by training and
-monitoring, the labels and class balancing of the training table, and the ``features`` stage.
+monitoring, the labels and class balancing of the training table (the ``features`` stage,
+which reads the records and writes the table, is hexfdi/stages/features.py).
 
 The windowing contract (used verbatim by the online monitor's batch path, hexfdi/monitor/)::
 
@@ -41,9 +42,7 @@ trains on the balanced rows; the regressions use every fault window of their rot
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -233,7 +232,8 @@ def balance(labels: Any, seed: int = 0) -> np.ndarray:
     return mask
 
 
-def _fe(features_cfg: Any, key: str, default: Any) -> Any:
+def features_setting(features_cfg: Any, key: str, default: Any) -> Any:
+    """``features_cfg[key]`` of a FeaturesConfig-like object or mapping (None: ``default``)."""
     if features_cfg is None:
         return default
     if isinstance(features_cfg, Mapping):
@@ -241,29 +241,27 @@ def _fe(features_cfg: Any, key: str, default: Any) -> Any:
     return getattr(features_cfg, key, default)
 
 
-def build_training_table(paths: Sequence[str | os.PathLike], features_cfg: Any = None,
-                         seed: int = 0, fs: float | None = None) -> pd.DataFrame:
-    """The training table from explicit record files (disjoint windows, labels, ``balanced``).
+def training_table(records: Sequence[tuple[pd.DataFrame, Mapping[str, Any]]],
+                   features_cfg: Any = None, seed: int = 0,
+                   fs: float | None = None) -> pd.DataFrame:
+    """The training table from records already read, each ``(frame, scenario metadata)``
+    (disjoint windows, labels, ``balanced``); the stage reads them
+    (hexfdi/stages/features.py ``build_training_table``).
 
     ``features_cfg`` is a ``FeaturesConfig``-like object or mapping (window, channels,
     balance, drop_straddling; None = defaults). Rows are sorted by (scenario_id, t_end).
     """
-    from hexfdi.io import read_record
-
-    window = float(_fe(features_cfg, "window", 1.0))
-    channels = list(_fe(features_cfg, "channels", DEFAULT_CHANNELS))
-    drop = bool(_fe(features_cfg, "drop_straddling", True))
-    do_balance = bool(_fe(features_cfg, "balance", True))
-    statistic = str(_fe(features_cfg, "statistic", "mean"))
+    window = float(features_setting(features_cfg, "window", 1.0))
+    channels = list(features_setting(features_cfg, "channels", DEFAULT_CHANNELS))
+    drop = bool(features_setting(features_cfg, "drop_straddling", True))
+    do_balance = bool(features_setting(features_cfg, "balance", True))
+    statistic = str(features_setting(features_cfg, "statistic", "mean"))
     if statistic != "mean":
         raise ConfigError(f"features.statistic = {statistic!r} is not one of mean")
-    if not paths:
-        raise ValueError("build_training_table: no record files given")
-    parts = []
-    for p in paths:
-        df, meta = read_record(p, columns=["t", *channels])
-        parts.append(record_windows(df, meta, window=window, fs=fs, channels=channels,
-                                    drop_straddling=drop, disjoint=True))
+    if not records:
+        raise ValueError("training_table: no records given")
+    parts = [record_windows(df, meta, window=window, fs=fs, channels=channels,
+                            drop_straddling=drop, disjoint=True) for df, meta in records]
     table = pd.concat(parts, ignore_index=True)
     table = table.sort_values(["scenario_id", "t_end"], kind="stable").reset_index(drop=True)
     table["balanced"] = balance(table["label"].to_numpy(), seed) if do_balance else True
@@ -276,45 +274,3 @@ def class_counts(table: pd.DataFrame, balanced_only: bool = False,
     sel = table[table["balanced"]] if balanced_only else table
     vc = sel["label"].value_counts()
     return {int(c): int(vc.get(c, 0)) for c in classes}
-
-
-def train_record_paths(cfg: Any) -> list[Path]:
-    """Record files of the train phase listed in ``cfg.paths.index``."""
-    if not Path(cfg.paths.index).exists():
-        raise ConfigError(f"paths.index = {cfg.paths.index!r} does not exist "
-                          "(run `hexfdi scenarios` first)")
-    index = pd.read_parquet(cfg.paths.index, columns=None)
-    for col in ("id", "phase"):
-        if col not in index.columns:
-            raise ConfigError(f"paths.index = {cfg.paths.index!r} lacks the column {col!r}")
-    ids = index.loc[index["phase"] == "train", "id"].astype(str).tolist()
-    if not ids:
-        raise ConfigError(f"paths.index = {cfg.paths.index!r} lists no scenario of phase 'train'")
-    sim_dir = Path(cfg.paths.sim_dir)
-    paths = [sim_dir / f"{i}.parquet" for i in ids]
-    absent = [p.name for p in paths if not p.exists()]
-    if absent:
-        raise ConfigError(f"paths.sim_dir = {str(sim_dir)!r} lacks {len(absent)} of "
-                          f"{len(paths)} training records, e.g. {absent[0]} (simulate them first)")
-    return paths
-
-
-def run(cfg: Any, paths: Sequence[str | os.PathLike] | None = None) -> int:
-    """The ``features`` stage: training table of the study -> ``cfg.paths.features`` (atomic)."""
-    from hexfdi.io import write_table_atomic
-
-    paths = list(paths) if paths else train_record_paths(cfg)
-    table = build_training_table(paths, cfg.features, seed=int(cfg.grid.seed),
-                                 fs=float(cfg.sim.sensors.fs))
-    write_table_atomic(cfg.paths.features, table, metadata={
-        "hexfdi.features": {"window": float(cfg.features.window),
-                            "channels": list(cfg.features.channels),
-                            "n_records": len(paths),
-                            "counts": {str(k): v for k, v in class_counts(table).items()},
-                            "balanced_counts": {str(k): v for k, v in
-                                                class_counts(table, True).items()}},
-    })
-    counts = class_counts(table)
-    print(f"hexfdi features: {len(table)} windows from {len(paths)} records "
-          f"(per class {counts}, balanced {class_counts(table, True)}) -> {cfg.paths.features}")
-    return 0

@@ -20,6 +20,7 @@ Public API::
     fail_dead_runs(client, experiment_id)             RUNNING runs of killed processes -> FAILED
     download_artifact(cfg, run_id, path, dst) -> Path
     tracking_uri(cfg), artifact_location(cfg), experiment_name(cfg), git_commit()
+    mlflow_module()                                   the lazily imported mlflow (edge modules)
     python -m hexfdi.tracking init [--marker PATH] [overrides]     (the ``mlflow_init`` rule)
 
 Conventions a researcher sees in the MLflow 3 UI: the experiment is tagged
@@ -33,6 +34,14 @@ Every run is tagged ``hexfdi.study``, ``hexfdi.stage``, ``hexfdi.config_hash``, 
 variables ``HEXFDI_RULE``/``HEXFDI_SWEEP``), logs the flattened resolved config as params and the
 whole config as ``config.json``. With ``tracking.enabled=false`` :func:`start_run` yields a Tracker
 whose methods do nothing, so stage code is the same either way.
+
+Size (≈740 lines, one concern, kept whole): this is the MLflow boundary, the only module that
+imports mlflow (tests/test_edge_rules.py), so every MLflow call, its retry on a locked SQLite
+store and the store's file lock are reviewed in one file. Its parts — store and experiment
+(~230 lines), runs and their logging (~300), reading runs back (~90), the ``init`` command — all
+go through the same store resolution (``tracking_uri``), ``with_retry`` and lazy import; split
+into modules, each would import the others' private helpers, and the "only importer of mlflow"
+rule would name a package instead of a file, with no module simpler to read on its own.
 
 Concurrency (conventions §3.4): the first use of a new SQLite database migrates its schema, and
 two processes doing that at once (or creating the same experiment) race. :func:`init_store` holds
@@ -77,7 +86,10 @@ CHAMPION_ALIAS = "champion"
 MONITOR_MODEL = "monitor"  # name of the logged pyfunc (classifier + regressions + intervals)
 
 
-def _mlflow() -> Any:
+def mlflow_module() -> Any:
+    """The ``mlflow`` package, imported on first use (it takes seconds) with telemetry off: the
+    one way into MLflow for the edge modules that need its client or exception types beyond
+    this module's functions (hexfdi/stages/bundles.py resolving ``models:/`` references)."""
     # telemetry would phone home from every job; a local study store has no use for it
     os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
     import mlflow
@@ -277,7 +289,7 @@ def init_store(cfg: Any, marker: str | os.PathLike | None = None) -> str:
     name = experiment_name(cfg)
     key = (uri, name)
     if key not in _EXPERIMENTS:
-        mlflow = _mlflow()
+        mlflow = mlflow_module()
         db = _sqlite_path(uri)
         if db is not None:
             db.parent.mkdir(parents=True, exist_ok=True)
@@ -334,7 +346,7 @@ class Tracker:
         return self.run_id is not None
 
     def _client(self) -> Any:
-        return _mlflow().MlflowClient(tracking_uri=self.uri)
+        return mlflow_module().MlflowClient(tracking_uri=self.uri)
 
     def set_tags(self, tags: Mapping[str, Any]) -> None:
         if not self.enabled or not tags:
@@ -398,7 +410,7 @@ class Tracker:
         ``models:/<registered name>/<version|latest>`` finds this run."""
         if not self.enabled:
             return None
-        _mlflow()
+        mlflow_module()
         import torch
         from mlflow import pytorch as mlflow_pytorch
 
@@ -416,7 +428,7 @@ class Tracker:
         and schema; ``source`` is where the file lives."""
         if not self.enabled:
             return
-        mlflow = _mlflow()
+        mlflow = mlflow_module()
         from mlflow.data import from_pandas
 
         ds = from_pandas(df, source=str(Path(source).resolve()), name=name,
@@ -441,7 +453,7 @@ class Tracker:
         """
         if not self.enabled:
             return None
-        mlflow = _mlflow()
+        mlflow = mlflow_module()
         import numba
         import numpy
         import pandas
@@ -475,7 +487,7 @@ class Tracker:
 def _monitor_model() -> Any:
     """The pyfunc PythonModel of :meth:`Tracker.log_monitor_model` (class made here, so that
     mlflow is imported only when a model is logged)."""
-    mlflow = _mlflow()
+    mlflow = mlflow_module()
 
     class HexfdiMonitor(mlflow.pyfunc.PythonModel):
         """Window means -> class, probabilities, d̂ and its interval (hexfdi.monitor.batch)."""
@@ -510,7 +522,7 @@ def _monitor_model() -> Any:
 @contextlib.contextmanager
 def _active(run_id: str, uri: str) -> Iterator[None]:
     """Make ``run_id`` the fluent active run, for APIs (log_model) that log into the active run."""
-    mlflow = _mlflow()
+    mlflow = mlflow_module()
     active = mlflow.active_run()
     if active is not None and active.info.run_id == run_id:
         yield
@@ -564,7 +576,7 @@ def start_run(cfg: Any, stage: str, run_name: str | None = None, scenario: str |
     if not bool(cfg.tracking.enabled):
         yield Tracker()
         return
-    mlflow = _mlflow()
+    mlflow = mlflow_module()
     uri = tracking_uri(cfg)
     eid = init_store(cfg)
     client = mlflow.MlflowClient(tracking_uri=uri)
@@ -650,19 +662,19 @@ def _record(client: Any, run: Any) -> RunRecord:
 
 
 def load_run(cfg: Any, run_id: str) -> RunRecord:
-    client = _mlflow().MlflowClient(tracking_uri=tracking_uri(cfg))
+    client = mlflow_module().MlflowClient(tracking_uri=tracking_uri(cfg))
     return _record(client, with_retry(client.get_run, run_id))
 
 
 def metric_history(cfg: Any, run_id: str, key: str) -> list[tuple[int, float]]:
-    client = _mlflow().MlflowClient(tracking_uri=tracking_uri(cfg))
+    client = mlflow_module().MlflowClient(tracking_uri=tracking_uri(cfg))
     hist = with_retry(client.get_metric_history, run_id, key)
     return sorted((m.step, m.value) for m in hist)
 
 
 def find_runs(cfg: Any, stage: str | None = None) -> list[RunRecord]:
     """Runs of the study's experiment (optionally of one stage), newest first."""
-    mlflow = _mlflow()
+    mlflow = mlflow_module()
     client = mlflow.MlflowClient(tracking_uri=tracking_uri(cfg))
     exp = with_retry(client.get_experiment_by_name, experiment_name(cfg))
     if exp is None:
@@ -676,7 +688,7 @@ def find_runs(cfg: Any, stage: str | None = None) -> list[RunRecord]:
 def load_torch_model(cfg: Any, model_uri: str) -> Any:
     """A torch module logged by :meth:`Tracker.log_torch_model` (``models:/<id>`` URI), read
     from the study's store (the fluent loader would otherwise look in ./mlflow.db)."""
-    mlflow = _mlflow()
+    mlflow = mlflow_module()
     from mlflow import pytorch as mlflow_pytorch
 
     prev = mlflow.get_tracking_uri()
@@ -689,7 +701,7 @@ def load_torch_model(cfg: Any, model_uri: str) -> Any:
 
 def logged_models(cfg: Any, run_id: str) -> dict[str, str]:
     """name -> model URI of the LoggedModels a run produced."""
-    client = _mlflow().MlflowClient(tracking_uri=tracking_uri(cfg))
+    client = mlflow_module().MlflowClient(tracking_uri=tracking_uri(cfg))
     run = with_retry(client.get_run, run_id)
     models = with_retry(client.search_logged_models, [run.info.experiment_id])
     return {m.name: m.model_uri for m in models if m.source_run_id == run_id}
@@ -697,7 +709,7 @@ def logged_models(cfg: Any, run_id: str) -> dict[str, str]:
 
 def download_artifact(cfg: Any, run_id: str, path: str, dst: str | os.PathLike) -> Path:
     """Copy one artifact of a run (e.g. ``model/model.json``) into the folder ``dst``."""
-    client = _mlflow().MlflowClient(tracking_uri=tracking_uri(cfg))
+    client = mlflow_module().MlflowClient(tracking_uri=tracking_uri(cfg))
     Path(dst).mkdir(parents=True, exist_ok=True)
     return Path(with_retry(client.download_artifacts, run_id, path, str(dst)))
 

@@ -13,12 +13,12 @@ from hexfdi.features import (
     CLASSES,
     FEATURE_COLUMNS,
     balance,
-    build_training_table,
     class_counts,
     label_windows,
     record_windows,
     window_features,
 )
+from hexfdi.stages.features import build_training_table
 
 FS = 10.0
 EPS0 = -2.0e-4  # healthy window-mean strain magnitude (thrust ⇒ negative)
@@ -249,7 +249,7 @@ def test_training_table_counts_labels_and_balance(tmp_path):
 
 def test_features_stage_reads_index_and_writes_table(tmp_path):
     from hexfdi.config import compose
-    from hexfdi.features import run
+    from hexfdi.stages.features import run
 
     cfg = compose([f"paths.results={tmp_path}", "study=s", "tracking=off"])
     sim = tmp_path / "s" / "sim"

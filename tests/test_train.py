@@ -11,9 +11,10 @@ import pandas as pd
 import pytest
 
 from hexfdi.config import compose
-from hexfdi.features import FEATURE_COLUMNS, build_training_table
+from hexfdi.features import FEATURE_COLUMNS
 from hexfdi.models import bundle as bm
 from hexfdi.models import perceptron as pm
+from hexfdi.stages.features import build_training_table
 
 
 def _load_sibling(name: str):
@@ -56,7 +57,8 @@ def cfg_for(root, *extra):
 
 
 def test_train_stage_writes_bundle_and_logs_run(study):
-    from hexfdi import features, tracking, train
+    from hexfdi import tracking
+    from hexfdi.stages import features, train
 
     cfg = cfg_for(study)
     assert features.run(cfg) == 0

@@ -15,6 +15,10 @@ The YAML files of ``conf/`` choose among and override these defaults; the datacl
 what a field holds when no YAML sets it.
 
 Units are SI unless a field name says otherwise (``_deg``, ``_kt``).
+
+Size (≈530 lines, one concern, kept whole): it is the declaration of every parameter — about 30
+small dataclasses whose lines are fields with their unit and reason; split by group, the one
+parameter source would be several files to search.
 """
 
 from __future__ import annotations

@@ -28,6 +28,11 @@ t − window ≥ onset + detection time: the paper's "accurately quantified with
 ``us_per_decision`` (streaming, hexfdi.diagnosers.stream.DiagnoserMonitor on one test record,
 wall time per decision, best of 3, on this shared machine); ``model_bytes`` (bundle JSON),
 ``n_params``; ``meets_*`` (the paper's targets, README).
+
+Size (≈630 lines, one concern, kept whole this session): the comparison's windowing, scoring,
+figures, README and tracking are each used only by this report, and a third of the module is
+its generated README and the column definitions above; it is also being extended in parallel
+(diagnoser studies), so a split waits for that work to land.
 """
 
 from __future__ import annotations

@@ -83,7 +83,7 @@ def _from_run(cfg: Any, run_id: str, artifact: str, source: str = "") -> Any:
                           "(32 hex digits)")
     artifact = _artifact_path(artifact, source)
     _check_store(cfg, source)
-    mlflow = tracking._mlflow()
+    mlflow = tracking.mlflow_module()
     with tempfile.TemporaryDirectory(prefix="hexfdi-model-") as tmp:
         try:
             local = Path(tracking.download_artifact(cfg, run_id, artifact, tmp)).resolve()
@@ -101,7 +101,7 @@ def _model_version_run(cfg: Any, name: str, ref: str) -> str:
     """Run id behind a registered model version or alias (through hexfdi.tracking's mlflow)."""
     source = f"models:/{name}/{ref}"
     _check_store(cfg, source)
-    mlflow = tracking._mlflow()
+    mlflow = tracking.mlflow_module()
     client = mlflow.MlflowClient(tracking_uri=tracking.tracking_uri(cfg))
     try:
         if ref.isdigit():

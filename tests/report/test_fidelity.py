@@ -11,10 +11,10 @@ import pandas as pd
 import pytest
 
 from hexfdi.config import ConfigError, compose, config_hash
-from hexfdi.features import build_training_table
 from hexfdi.io import write_record
 from hexfdi.report import fidelity as fd
 from hexfdi.stages import report as stage
+from hexfdi.stages.features import build_training_table
 
 FS = 10.0
 STRAINS = [f"strain_out_{i}" for i in range(1, 7)]

@@ -306,8 +306,8 @@ def _section_hash(*sections):
 CODE = {
     "simulate": _code_hash("sim", "stages/simulate.py", "io.py"),
     "scenarios": _code_hash("scenarios.py", "stages/scenarios.py", "stages/compose.py"),
-    "features": _code_hash("features.py", "io.py"),
-    "train": _code_hash("train.py", "models", "diagnosers", "tracking.py"),
+    "features": _code_hash("features.py", "stages/features.py", "io.py"),
+    "train": _code_hash("train.py", "stages/train.py", "models", "diagnosers", "tracking.py"),
     "monitor": _code_hash("monitor", "features.py", "models", "diagnosers", "io.py"),
     "report": _code_hash("report", "stages/report.py", "monitor", "diagnosers", "tracking.py"),
 }
