@@ -6,7 +6,7 @@ The base commit is checked out into a temporary git worktree (removed at the end
 runs one fresh process per side, alternating, so both see the same load on a shared machine.
 Each process packs the benchmark scenario (6 m/s, 3 kg, severe turbulence, booms two-way), warms
 the kernels on a 0.1 s scenario (numba cache: compiled once per side if cold, not timed) and
-times ``model.run_pack`` alone as CPU time of that process. Printed: the median CPU s and
+times ``pack.run_pack`` alone as CPU time of that process. Printed: the median CPU s and
 real-time factor of each side and the ratio base/this (> 1: this checkout is faster).
 """
 
@@ -25,12 +25,12 @@ SNIPPET = """
 import sys, time
 import hexfdi
 from hexfdi.config import compose, sim_params
-from hexfdi.sim import model
+from hexfdi.sim import pack
 d = float(sys.argv[1])
-mp = model.pack_model(sim_params(compose([f"sim.duration={d:g}", "sim/turbulence=severe"])), "b")
-model.run_pack(model.pack_model(sim_params(compose(["sim.duration=0.1"])), "warm"))
+mp = pack.pack_model(sim_params(compose([f"sim.duration={d:g}", "sim/turbulence=severe"])), "b")
+pack.run_pack(pack.pack_model(sim_params(compose(["sim.duration=0.1"])), "warm"))
 c = time.process_time()
-model.run_pack(mp)
+pack.run_pack(mp)
 print(time.process_time() - c)
 """
 

@@ -17,7 +17,7 @@ import resource
 import time
 
 from hexfdi.config import compose, sim_params
-from hexfdi.sim import model
+from hexfdi.sim import pack, state
 from hexfdi.sim.simulate import simulate_detailed
 
 
@@ -36,12 +36,12 @@ def bench(duration: float, coupling: str, repeats: int) -> dict:
     sim = sim_params(cfg)
     simulate_detailed(compose(scenario(2.0, coupling)))  # warm-up: compile / load caches
     t0 = time.perf_counter()
-    mp = model.pack_model(sim, "bench")
+    mp = pack.pack_model(sim, "bench")
     t_pack = time.perf_counter() - t0
     loop = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        _, _, status = model.run_pack(mp)
+        _, _, status = pack.run_pack(mp)
         loop.append(time.perf_counter() - t0)
         if status[0] != 0:
             raise RuntimeError(f"{coupling}: diverged at step {status[1]}")
@@ -49,7 +49,7 @@ def bench(duration: float, coupling: str, repeats: int) -> dict:
     simulate_detailed(cfg)
     t_total = time.perf_counter() - t0
     dt = float(sim.integrator.dt)
-    n_sub = int(mp.opts[model.LO_N_SUB])
+    n_sub = int(mp.opts[state.LO_N_SUB])
     return dict(coupling=coupling, dt=dt, n_sub=n_sub, h=dt / n_sub, lam=mp.lam_max,
                 loop=min(loop), pack=t_pack, total=t_total, rtf_loop=duration / min(loop),
                 rtf_total=duration / t_total, us_step=min(loop) / (duration / dt) * 1e6)

@@ -25,8 +25,8 @@ worktree).
 
 ``--compile-profile``: one cold compile in this checkout with numba's compile events recorded:
 per kernel and argument types, the compile CPU time inclusive and exclusive of the kernels it
-compiled on the way (CPU, not wall: on a shared machine the wall time is mostly waiting), split into what ``model.pack_model`` (trim, controller design: kernels
-called from Python) and ``model.run_pack`` (``run_loop`` and its callees) compiled.
+compiled on the way (CPU, not wall: on a shared machine the wall time is mostly waiting), split into what ``pack.pack_model`` (trim, controller design: kernels
+called from Python) and ``pack.run_pack`` (``run_loop`` and its callees) compiled.
 """
 
 from __future__ import annotations
@@ -72,12 +72,12 @@ class Recorder(event.Listener):
 
 event.register("numba:compile", Recorder())
 from hexfdi.config import compose, sim_params
-from hexfdi.sim import model
+from hexfdi.sim import pack
 walls = {"import": time.perf_counter() - T0}
 cpus = {"import": time.process_time()}
 sim = sim_params(compose(["sim.duration=0.2"]))
-for name, f in (("pack_model", lambda: model.pack_model(sim, "profile")),
-                ("run_pack", lambda: model.run_pack(mp))):
+for name, f in (("pack_model", lambda: pack.pack_model(sim, "profile")),
+                ("run_pack", lambda: pack.run_pack(mp))):
     phase["now"] = name
     t, c = time.perf_counter(), time.process_time()
     out = f()

@@ -15,11 +15,11 @@ SNIPPET = """
 import json, sys
 import numpy as np
 from hexfdi.config import compose
-from hexfdi.sim import model
+from hexfdi.sim import loop
 from hexfdi.sim.simulate import simulate
 df = simulate(compose(json.loads(sys.argv[1])), "repro")
 np.savez(sys.argv[2], **{c: df[c].to_numpy() for c in df.columns})
-st = model.run_loop.stats
+st = loop.run_loop.stats
 print(json.dumps({"hits": sum(st.cache_hits.values()), "misses": sum(st.cache_misses.values())}))
 """
 

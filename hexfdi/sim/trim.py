@@ -11,8 +11,8 @@ The vehicle enters only through a *quasi-steady model* object with
     model.airframe                       -> hexfdi.sim.airframe.Airframe
     model.loads(x12, omega6)             -> QuasiSteadyLoads (inflow at its steady state, no wind)
 
-(``hexfdi.sim.model.QuasiSteadyVehicle`` is the BET/Peters–He one), so trim and linearisation share
-one definition of the forces with the time simulation.
+(``hexfdi.sim.quasi_steady.QuasiSteadyVehicle`` is the BET/Peters–He one), so trim and
+linearisation share one definition of the forces with the time simulation.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """TEST-ONLY momentum-theory vehicle: T = k_T Ω², Q = k_Q Ω², H = c_H Ω V_x (independent of BET).
 
-Same interface as hexfdi.sim.model.QuasiSteadyVehicle (``airframe``, ``loads``), so the trim and
+Same interface as hexfdi.sim.quasi_steady.QuasiSteadyVehicle (``airframe``, ``loads``), so the trim and
 linearisation machinery can be checked against closed forms.
 """
 

@@ -24,7 +24,7 @@ def test_design_closed_loop_stable_at_every_trim_point(schedule):
 def test_implemented_scheduled_law_with_motor_lag_is_stable():
     """Closed loop of plant + true motor lag + the controller's actuator model, with the law's
     own Jacobian (trim-schedule slopes included), at every speed and weight."""
-    from hexfdi.sim.model import QuasiSteadyVehicle
+    from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
 
     sim = sim_params(compose([]))
     sched = ctl.design_schedule(sim)
@@ -125,7 +125,7 @@ def test_five_rotor_trim_exists_inside_the_limits(rotor, opposite):
     flat in Ω at μ ≈ 3); the closed loop settles at the 100 rad/s one."""
     from scipy.optimize import root
 
-    from hexfdi.sim.model import QuasiSteadyVehicle
+    from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
     from hexfdi.sim.trim import accelerations, solve_trim, trim_state
 
     qs = QuasiSteadyVehicle(sim_params(compose([])), 3.0)

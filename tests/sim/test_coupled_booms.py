@@ -210,7 +210,7 @@ def test_forward_flight_strain_is_cantilever_statics_of_the_trim_rotor_loads(
     The trim comes from the steady-inflow solver (hexfdi.sim.trim), not from the time loop; the
     hub moments (skewed wake) are what makes booms 3 and 5 differ although T_3 = T_5.
     """
-    from hexfdi.sim.model import QuasiSteadyVehicle
+    from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
     from hexfdi.sim.trim import solve_trim
 
     flights = forward_all if tip_loads == "all" else forward_thrust

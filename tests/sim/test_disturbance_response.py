@@ -41,7 +41,7 @@ def window(df, t0: float, t1: float) -> pd.DataFrame:
 
 
 def quasi_steady(weight: float):
-    from hexfdi.sim.model import QuasiSteadyVehicle
+    from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
 
     sim = sim_params(compose([f"sim.flight.weight={weight}"]))
     return sim, QuasiSteadyVehicle(sim, weight)

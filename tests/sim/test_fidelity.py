@@ -269,7 +269,7 @@ def _hub_moment_strain_by_hand(speed: float, weight: float):
     force. Thrust-only booms lack exactly these terms (F_z = −T is kept)."""
     from hexfdi.config import compose, sim_params
     from hexfdi.sim import boom
-    from hexfdi.sim.model import QuasiSteadyVehicle
+    from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
     from hexfdi.sim.trim import solve_trim
 
     sim = sim_params(compose([f"sim.flight.weight={weight}"]))
@@ -344,7 +344,7 @@ def _loop_bandwidths(controller: str, speed: float = 6.0, weight: float = 3.0):
     of the u step, on the linear design model (plant + motor lag + LQR, controller.py)."""
     from hexfdi.config import compose, sim_params
     from hexfdi.sim.controller import design_point, weights
-    from hexfdi.sim.model import QuasiSteadyVehicle
+    from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
 
     sim = sim_params(compose([f"sim/controller={controller}", f"sim.flight.weight={weight}"]))
     Q, R = weights(q_weights=list(sim.controller.q_weights),

@@ -1,4 +1,4 @@
-"""Rosenbrock-W integration of the coupled model (hexfdi/sim/model.py) against explicit RK4.
+"""Rosenbrock-W integration of the coupled model (hexfdi/sim/integrators.py, loop.py) against explicit RK4.
 
 The reference is the classical RK4 of the same loop with 8 sub-steps per 2 ms step (h = 0.25 ms,
 |λ|h ≤ 0.7 for the stiffest inflow mode), i.e. the previous method at a quarter of its step.
@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from hexfdi.config import compose, sim_params
-from hexfdi.sim import model, rotor
+from hexfdi.sim import dynamics, integrators, pack, rotor, state
 from hexfdi.sim.controller import design_schedule
 
-COLS = model.output_columns(6)  # the default hexacopter
-I_IN = model.inflow_offset(6)  # first inflow state of the hexacopter
+COLS = state.output_columns(6)  # the default hexacopter
+I_IN = state.inflow_offset(6)  # first inflow state of the hexacopter
 GROUPS = {
     "strain": [c for c in COLS if c.startswith("strain_")],
     "attitude": ["phi", "theta", "psi"],
@@ -44,8 +44,8 @@ def _sim(overrides):
 
 
 def _run(sim, schedule, **kw):
-    mp = model.pack_model(sim, "integrator", schedule=schedule, **kw)
-    rec, _, status = model.run_pack(mp)
+    mp = pack.pack_model(sim, "integrator", schedule=schedule, **kw)
+    rec, _, status = pack.run_pack(mp)
     assert status[0] == 0, status
     return rec, mp
 
@@ -63,15 +63,15 @@ def _rel_err(rec, ref, cols):
 
 
 def _unpack(rw):
-    """(s, γ, a, C, m) of a packed tableau (``model.rosw_tableau``)."""
-    s = int(rw[model.RW_S])
-    o = model.RW_HEAD
-    return (s, rw[model.RW_GAMMA], rw[o:o + s * s].reshape(s, s),
+    """(s, γ, a, C, m) of a packed tableau (``integrators.rosw_tableau``)."""
+    s = int(rw[integrators.RW_S])
+    o = integrators.RW_HEAD
+    return (s, rw[integrators.RW_GAMMA], rw[o:o + s * s].reshape(s, s),
             rw[o + s * s:o + 2 * s * s].reshape(s, s), rw[o + 2 * s * s:o + 2 * s * s + s])
 
 
 def _rosw_solve(f, jac_w, y0, t_end, n, rw):
-    """Python transcription of ``model._rosw_substep`` (transformed variables) on y' = f(y)."""
+    """Python transcription of ``integrators.rosw_substep`` (transformed variables) on y' = f(y)."""
     s, g, a, C, m = _unpack(rw)
     h = t_end / n
     y = np.array(y0, float)
@@ -105,10 +105,10 @@ def _van_der_pol(w_kind, mu=1.0):
 @pytest.mark.parametrize("w_kind", ["zero", "exact", "arbitrary"])
 def test_rosw_tableau_reaches_its_order_for_any_w(name, order, w_kind):
     # van der Pol: a W-method keeps its order for any W
-    rw = model.rosw_tableau(name)
+    rw = integrators.rosw_tableau(name)
     f, jac, jac_w = _van_der_pol(w_kind)
     y0 = [2.0, 0.0]
-    ref = _rosw_solve(f, jac, y0, 1.0, 4096, model.rosw_tableau("ros34pw2"))
+    ref = _rosw_solve(f, jac, y0, 1.0, 4096, integrators.rosw_tableau("ros34pw2"))
     errs = [np.max(np.abs(_rosw_solve(f, jac_w, y0, 1.0, n, rw) - ref)) for n in (20, 40, 80)]
     p_obs = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(p_obs > order - 0.3), (errs, p_obs)
@@ -116,7 +116,7 @@ def test_rosw_tableau_reaches_its_order_for_any_w(name, order, w_kind):
 
 def _stability_function(name):
     """R(z, w) of a Rosenbrock-W tableau on y' = λy with W = w/h (z = hλ)."""
-    g, al, go, b = model.ROSW_METHODS[name]
+    g, al, go, b = integrators.ROSW_METHODS[name]
     al, go, b = np.array(al), np.array(go), np.array(b)
 
     def R(z, w):
@@ -143,10 +143,10 @@ def test_ros34pw2_is_l_stable_and_tolerates_a_lagged_jacobian():
 
 def test_explicit_rows_stability_radius_matches_the_rk_polynomial():
     # ROS2's explicit rows are Heun's method: R(z) = 1 + z + z²/2, |R(−x)| ≤ 1 up to x = 2
-    assert model.explicit_stability_radius("ros2") == pytest.approx(2.0, abs=2e-3)
-    assert 1.5 < model.explicit_stability_radius("ros34pw2") < 3.0
-    assert model.rosw_substeps(0.002, 25.0) == 1
-    assert model.rosw_substeps(0.002, 5000.0) > 1
+    assert integrators.explicit_stability_radius("ros2") == pytest.approx(2.0, abs=2e-3)
+    assert 1.5 < integrators.explicit_stability_radius("ros34pw2") < 3.0
+    assert integrators.rosw_substeps(0.002, 25.0) == 1
+    assert integrators.rosw_substeps(0.002, 5000.0) > 1
 
 
 # ---- the coupled model -----------------------------------------------------------------------
@@ -157,7 +157,7 @@ def test_rosw_matches_small_step_rk4_at_the_10_hz_outputs(schedule, scenario):
     sim = _sim(SCENARIOS[scenario])
     ref, _ = _run(sim, schedule, method="rk4", n_sub=8)
     rec, mp = _run(sim, schedule, method="rosw")
-    assert int(mp.opts[model.LO_N_SUB]) == 1  # one Rosenbrock-W step per 2 ms: 4 rotor calls
+    assert int(mp.opts[state.LO_N_SUB]) == 1  # one Rosenbrock-W step per 2 ms: 4 rotor calls
     for group, cols in GROUPS.items():
         assert _rel_err(rec, ref, cols) < 2.5e-3, group  # measured ≤ 1.5e-3
 
@@ -190,13 +190,13 @@ def _vehicle_linearisation(mp, omega, v_body):
     n_x = mp.n_x
     n_rk = I_IN + 6 * n_x
     y = np.zeros(n_rk)
-    y[model.I_OMEGA:I_IN] = omega
+    y[state.I_OMEGA:I_IN] = omega
     y[6:9] = v_body
     for i in range(6):
         y[I_IN + i * n_x:I_IN + (i + 1) * n_x] = rotor.steady_inflow(
             omega, mp.spin[i], np.asarray(v_body, float), mp.rp, mp.tab)
     om_cmd = np.full(6, float(omega))
-    A, J6 = model.vehicle_jacobian(y, om_cmd, mp.gust, mp.ap, mp.hubs, mp.spin, mp.rp, mp.tab,
+    A, J6 = dynamics.vehicle_jacobian(y, om_cmd, mp.gust, mp.ap, mp.hubs, mp.spin, mp.rp, mp.tab,
                                    n_x, want_inflow_jac=True)
     W = np.zeros((n_rk, n_rk))
     for i in range(6):
@@ -214,7 +214,7 @@ def _rk4_amplification(A, h):
 @pytest.mark.parametrize("case", ["omega_max_hover", "vertical_gust_10"])
 def test_rosw_step_is_stable_where_explicit_rk4_is_not(schedule, case):
     sim = _sim(["sim.duration=0.1"])
-    mp = model.pack_model(sim, "stiff", schedule=schedule)
+    mp = pack.pack_model(sim, "stiff", schedule=schedule)
     omega = sim.rotor.omega_max
     v_body = (0.0, 0.0, 0.0) if case == "omega_max_hover" else (6.0, 0.0, 10.0)  # 10 m/s up-gust
     A, W = _vehicle_linearisation(mp, omega, v_body)
@@ -227,8 +227,8 @@ def test_rosw_step_is_stable_where_explicit_rk4_is_not(schedule, case):
     rho = np.max(np.abs(np.linalg.eigvals(_linear_amplification(A, W, mp.dt, mp.rw))))
     assert rho < exact + 1e-5
     # a Jacobian lagged to the refresh limits (5 % slower rotor, 1 m/s other airspeed) stays stable
-    _, W_lag = _vehicle_linearisation(mp, (1 - model.JAC_OMEGA_TOL) * omega,
-                                      (v_body[0], v_body[1], v_body[2] - model.JAC_VHUB_TOL))
+    _, W_lag = _vehicle_linearisation(mp, (1 - integrators.JAC_OMEGA_TOL) * omega,
+                                      (v_body[0], v_body[1], v_body[2] - integrators.JAC_VHUB_TOL))
     rho_lag = np.max(np.abs(np.linalg.eigvals(_linear_amplification(A, W_lag, mp.dt, mp.rw))))
     assert rho_lag < exact + 1e-5
 
@@ -239,17 +239,17 @@ def test_run_from_omega_max_matches_reference(schedule):
     sim = _sim(["sim.duration=1"])
     packs = {}
     for key, kw in {"ref": dict(method="rk4", n_sub=8), "rosw": dict(method="rosw")}.items():
-        mp = model.pack_model(sim, "omega_max", schedule=schedule, **kw)
+        mp = pack.pack_model(sim, "omega_max", schedule=schedule, **kw)
         y0 = mp.y0.copy()
         om = sim.rotor.omega_max
-        y0[model.I_OMEGA:I_IN] = om
+        y0[state.I_OMEGA:I_IN] = om
         v = y0[6:9]
         for i in range(6):
             o = I_IN + i * mp.n_x
             y0[o:o + mp.n_x] = rotor.steady_inflow(om, mp.spin[i], v, mp.rp, mp.tab)
         packs[key] = dataclasses.replace(mp, y0=y0)
-    ref, _, st_ref = model.run_pack(packs["ref"])
-    rec, _, st = model.run_pack(packs["rosw"])
+    ref, _, st_ref = pack.run_pack(packs["ref"])
+    rec, _, st = pack.run_pack(packs["rosw"])
     assert st_ref[0] == 0 and st[0] == 0
     assert np.all(np.isfinite(rec))
     for group, cols in GROUPS.items():
@@ -258,31 +258,31 @@ def test_run_from_omega_max_matches_reference(schedule):
 
 def test_jacobian_refresh_triggers_follow_the_flow(schedule):
     # calm trim: only the periodic refresh; a fault or gust adds triggered refreshes
-    calm = model.pack_model(_sim(["sim.duration=2"]), "j", schedule=schedule, method="rosw")
-    n_steps = int(calm.opts[model.LO_N_STEPS])
-    n_calm = model.run_pack_stats(calm)[3]
-    assert n_calm == math.ceil(n_steps / model.N_JAC_DEFAULT)
-    fault = model.pack_model(_sim(["sim.duration=2", "sim/fault=rotor", "sim.fault.degradation=1.0",
+    calm = pack.pack_model(_sim(["sim.duration=2"]), "j", schedule=schedule, method="rosw")
+    n_steps = int(calm.opts[state.LO_N_STEPS])
+    n_calm = pack.run_pack_stats(calm)[3]
+    assert n_calm == math.ceil(n_steps / integrators.N_JAC_DEFAULT)
+    fault = pack.pack_model(_sim(["sim.duration=2", "sim/fault=rotor", "sim.fault.degradation=1.0",
                                    "sim.fault.onset=1.0"]), "j", schedule=schedule,
                              method="rosw")
-    assert model.run_pack_stats(fault)[3] > n_calm
+    assert pack.run_pack_stats(fault)[3] > n_calm
 
 
 def test_pack_rejects_unknown_method_and_refresh_period(schedule):
     sim = _sim(["sim.duration=0.1"])
     with pytest.raises(ValueError, match="sim.integrator.method"):
-        model.pack_model(sim, schedule=schedule, method="euler")
+        pack.pack_model(sim, schedule=schedule, method="euler")
     with pytest.raises(ValueError, match="n_jac"):
-        model.pack_model(sim, schedule=schedule, n_jac=0)
+        pack.pack_model(sim, schedule=schedule, n_jac=0)
     with pytest.raises(ValueError, match="Rosenbrock-W method"):
-        model.rosw_tableau("ros99")
+        integrators.rosw_tableau("ros99")
 
 
 def test_rosw_run_is_deterministic(schedule):
-    mp = model.pack_model(_sim(SCENARIOS["severe_turbulence"][1:] + ["sim.duration=1"]), "det",
+    mp = pack.pack_model(_sim(SCENARIOS["severe_turbulence"][1:] + ["sim.duration=1"]), "det",
                           schedule=schedule, method="rosw")
-    a = model.run_pack(mp)[0]
-    b = model.run_pack(mp)[0]
+    a = pack.run_pack(mp)[0]
+    b = pack.run_pack(mp)[0]
     np.testing.assert_array_equal(a, b)
 
 
@@ -340,8 +340,8 @@ def test_in_plane_wake_cusp_scenario_runs_to_the_end(schedule):
 @pytest.mark.parametrize("w_kind, order", [("exact", 3), ("zero", 2), ("arbitrary", 2)])
 def test_ros3pw_is_order_3_with_the_exact_jacobian_and_order_2_for_any_w(w_kind, order):
     # α₃₂ = 0: with W ≠ J + O(h) the 3rd-order tree b·α·α·𝟙 = 1/6 is not met (order 2)
-    rw = model.rosw_tableau("ros3pw")
-    _, al, _, b = model.ROSW_METHODS["ros3pw"]
+    rw = integrators.rosw_tableau("ros3pw")
+    _, al, _, b = integrators.ROSW_METHODS["ros3pw"]
     al, b = np.array(al), np.array(b)
     c = al.sum(axis=1)
     assert b.sum() == pytest.approx(1.0, abs=1e-15)
@@ -349,7 +349,7 @@ def test_ros3pw_is_order_3_with_the_exact_jacobian_and_order_2_for_any_w(w_kind,
     assert b @ c**2 == pytest.approx(1.0 / 3.0, abs=1e-15)
     assert b @ al @ c == 0.0
     f, jac, jac_w = _van_der_pol(w_kind)
-    ref = _rosw_solve(f, jac, [2.0, 0.0], 1.0, 4096, model.rosw_tableau("ros34pw2"))
+    ref = _rosw_solve(f, jac, [2.0, 0.0], 1.0, 4096, integrators.rosw_tableau("ros34pw2"))
     errs = [np.max(np.abs(_rosw_solve(f, jac_w, [2.0, 0.0], 1.0, n, rw) - ref))
             for n in (20, 40, 80, 160)]
     p_obs = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
@@ -365,24 +365,24 @@ def test_ros3pw_is_a_stable_with_a_lagged_jacobian_and_damps_the_stiff_inflow():
     assert R(-1e9, -1e9) == pytest.approx(1.0 - math.sqrt(3.0), abs=1e-6)  # not L-stable
     # the fastest inflow mode at dt = 2 ms (|λ|h ≈ 5.4) is damped by 1/3 per step (ROS34PW2: 0.11)
     assert abs(R(-5.4, -5.4)) == pytest.approx(0.331, abs=1e-3)
-    assert model.explicit_stability_radius("ros3pw") == pytest.approx(2.0, abs=2e-3)
-    assert model.rosw_substeps(0.002, 25.0, "ros3pw") == 1
+    assert integrators.explicit_stability_radius("ros3pw") == pytest.approx(2.0, abs=2e-3)
+    assert integrators.rosw_substeps(0.002, 25.0, "ros3pw") == 1
 
 
 def test_rosw_tableau_option_lists_the_model_methods_and_is_read_by_pack(schedule):
     from hexfdi.config import ROSW_TABLEAUX, ConfigError
 
-    assert sorted(ROSW_TABLEAUX) == sorted(model.ROSW_METHODS)
+    assert sorted(ROSW_TABLEAUX) == sorted(integrators.ROSW_METHODS)
     with pytest.raises(ConfigError) as e:
         compose(["sim.integrator.rosw_tableau=ros99"])
     msg = str(e.value)
     assert "sim.integrator.rosw_tableau" in msg and "ros99" in msg
     assert all(name in msg for name in ROSW_TABLEAUX), msg
     for name, n_st in (("ros3pw", 3), ("ros34pw2", 4)):
-        mp = model.pack_model(_sim(["sim.duration=0.1", f"sim.integrator.rosw_tableau={name}"]),
+        mp = pack.pack_model(_sim(["sim.duration=0.1", f"sim.integrator.rosw_tableau={name}"]),
                               schedule=schedule)
-        assert int(mp.rw[model.RW_S]) == n_st
-        assert model.rhs_evaluations(mp) == int(mp.opts[model.LO_N_STEPS]) * n_st + 1
+        assert int(mp.rw[integrators.RW_S]) == n_st
+        assert pack.rhs_evaluations(mp) == int(mp.opts[state.LO_N_STEPS]) * n_st + 1
 
 
 @pytest.mark.parametrize("scenario", ["severe_turbulence", "rotor1_fault_50"])
@@ -390,7 +390,7 @@ def test_ros3pw_matches_small_step_rk4_at_the_10_hz_outputs(schedule, scenario):
     sim = _sim(SCENARIOS[scenario])
     ref, _ = _run(sim, schedule, method="rk4", n_sub=8)
     rec, mp = _run(sim, schedule, method="rosw", tableau="ros3pw")
-    assert int(mp.opts[model.LO_N_SUB]) == 1  # one 3-stage step per 2 ms
+    assert int(mp.opts[state.LO_N_SUB]) == 1  # one 3-stage step per 2 ms
     for group, cols in GROUPS.items():
         # measured ≤ 3.1e-3 (body rates, severe turbulence); ROS34PW2 ≤ 1.5e-3
         assert _rel_err(rec, ref, cols) < 5e-3, group

@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 
 from hexfdi.config import ConfigError, compose
-from hexfdi.sim.model import output_columns
 from hexfdi.sim.simulate import SimulationDiverged, simulate
+from hexfdi.sim.state import output_columns
 
 
 @pytest.fixture(scope="module")
@@ -70,14 +70,14 @@ def test_ground_tare_is_the_static_weight_strain():
     """Closed form (boom.py docstring): tip weight M_t g L exact, the boom's own weight
     m′gL²/2 at the Ritz 5/6 of the exact root moment; times (a/2)/EI. Level: no in-plane part."""
     from hexfdi.config import sim_params
-    from hexfdi.sim import model
+    from hexfdi.sim import pack
     from hexfdi.sim.simulate import ground_tare_strain
 
     bp, L, half_a, EI = _boom_constants()
     g = 9.81
     expected = (bp.tip_mass * g * L + (5.0 / 6.0) * bp.mass_per_length * g * L**2 / 2.0) \
         * half_a / EI
-    eps_out, eps_in = ground_tare_strain(model.pack_model(sim_params(compose(["sim.duration=1"]))))
+    eps_out, eps_in = ground_tare_strain(pack.pack_model(sim_params(compose(["sim.duration=1"]))))
     assert np.allclose(eps_out, expected, rtol=2e-3)  # +10.84 µε
     assert np.allclose(eps_in, 0.0, atol=1e-12)
 
@@ -96,13 +96,13 @@ def test_tared_hover_strain_is_the_thrust_strain_alone():
 
 def test_tare_false_reproduces_the_untared_strains():
     from hexfdi.config import sim_params
-    from hexfdi.sim import model
+    from hexfdi.sim import pack
     from hexfdi.sim.simulate import ground_tare_strain
 
     over = ["sim.duration=1", "sim/turbulence=light"]
     tared = simulate(compose(over), "tare")
     raw = simulate(compose([*over, "sim.sensors.tare=false"]), "tare")
-    eps_out, eps_in = ground_tare_strain(model.pack_model(sim_params(compose(over))))
+    eps_out, eps_in = ground_tare_strain(pack.pack_model(sim_params(compose(over))))
     for i in range(6):
         assert np.allclose(raw[f"strain_out_{i + 1}"] - tared[f"strain_out_{i + 1}"],
                            eps_out[i], rtol=0, atol=1e-15)
@@ -133,10 +133,10 @@ def test_lost_vehicle_raises_by_default_and_truncates_on_request():
 
 
 def test_first_lost_sample_picks_the_earliest_limit_crossing():
-    from hexfdi.sim import model
+    from hexfdi.sim import state
     from hexfdi.sim.simulate import LOST_ALTITUDE, LOST_TILT, _first_lost_sample
 
-    cols = model.output_columns(6)
+    cols = state.output_columns(6)
     rec = np.zeros((50, len(cols)))
     rec[:, cols.index("Z")] = -5.0
     assert _first_lost_sample(rec, 5.0, cols) == (None, None)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hexfdi.config import compose, sim_params
-from hexfdi.sim.model import QuasiSteadyVehicle
+from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
 from hexfdi.sim.trim import solve_trim, solve_trim_sweep
 
 sys.path.insert(0, str(Path(__file__).parent))
