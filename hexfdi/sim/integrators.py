@@ -122,7 +122,7 @@ def rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, vehicle, rot
                     ys[k] += cf * Uj[k]
             vehicle_rhs(ts + rw[o_c + i] * h, ys, vehicle, rotor_arrays, omega_cmd, failed6,
                         turb_hub, turb_cg, gust_arr, tip_vel, corr_F, corr_M, Fw, Lw, fmw,
-                        w_vhub, w_om, False, J6)
+                        w_vhub, w_om, np.bool_(False), J6)
             F = Fw
             Lo = Lw
             fmo = fmw

@@ -33,6 +33,9 @@ One step of ``run_loop`` (dt = sim.integrator.dt):
   5. Dryden filter advanced to t_{k+1} with the airspeed relative to the gust at t_k;
   6. divergence check: any non-finite state or |y_i| > divergence_limit stops the loop with the
 Controller, turbulence, booms and outputs stay on the dt grid.
+
+``vehicle_rhs`` gets ``np.bool_(False)``, not ``False``: a literal would make numba compile it
+(and the rotor kernel it calls) a second time (tests/sim/test_specialisations.py).
 """
 
 from __future__ import annotations
@@ -342,8 +345,8 @@ def run_loop(run, vehicle, rotor_arrays, control, booms, dist, out_rec, out_full
             ts = t + sub * h
             if sub > 0:
                 vehicle_rhs(ts, y, vehicle, rotor_arrays, omega_cmd, failed6, turb_hub, turb6,
-                            dist.gust, tip_vel,
-                            corr_F, corr_M, k1, loads[0], fm[0], w_vhub, w_om, False, J6)
+                            dist.gust, tip_vel, corr_F, corr_M, k1, loads[0], fm[0], w_vhub,
+                            w_om, np.bool_(False), J6)
             rosw_substep(ts, h, 1.0 / n_sub, y, k1, loads[0], fm[0], U, rhs, ys, inv6, rw, vehicle,
                          rotor_arrays, omega_cmd, failed6, turb_hub, turb6, dist.gust, tip_vel,
                          corr_F, corr_M, w_vhub, w_om, J6, k2, loads[1], fm[1], lmean, fcg_m,
@@ -352,8 +355,8 @@ def run_loop(run, vehicle, rotor_arrays, control, booms, dist, out_rec, out_full
             ts = t + sub * h
             if sub > 0:
                 vehicle_rhs(ts, y, vehicle, rotor_arrays, omega_cmd, failed6, turb_hub, turb6,
-                            dist.gust, tip_vel,
-                            corr_F, corr_M, k1, loads[0], fm[0], w_vhub, w_om, False, J6)
+                            dist.gust, tip_vel, corr_F, corr_M, k1, loads[0], fm[0], w_vhub,
+                            w_om, np.bool_(False), J6)
             for a in range(3):
                 omb_m[a] += wts[0] * y[9 + a] / n_sub
             for k in range(n_rk):
@@ -361,7 +364,7 @@ def run_loop(run, vehicle, rotor_arrays, control, booms, dist, out_rec, out_full
             vehicle_rhs(ts + 0.5 * h, ys, vehicle, rotor_arrays, omega_cmd, failed6, turb_hub,
                         turb6,
                         dist.gust, tip_vel, corr_F, corr_M, k2, loads[1], fm[1], w_vhub, w_om,
-                        False, J6)
+                        np.bool_(False), J6)
             for a in range(3):
                 omb_m[a] += wts[1] * ys[9 + a] / n_sub
             for k in range(n_rk):
@@ -369,14 +372,15 @@ def run_loop(run, vehicle, rotor_arrays, control, booms, dist, out_rec, out_full
             vehicle_rhs(ts + 0.5 * h, ys, vehicle, rotor_arrays, omega_cmd, failed6, turb_hub,
                         turb6,
                         dist.gust, tip_vel, corr_F, corr_M, k3, loads[2], fm[2], w_vhub, w_om,
-                        False, J6)
+                        np.bool_(False), J6)
             for a in range(3):
                 omb_m[a] += wts[2] * ys[9 + a] / n_sub
             for k in range(n_rk):
                 ys[k] = y[k] + h * k3[k]
             vehicle_rhs(ts + h, ys, vehicle, rotor_arrays, omega_cmd, failed6, turb_hub, turb6,
                         dist.gust,
-                        tip_vel, corr_F, corr_M, k4, loads[3], fm[3], w_vhub, w_om, False, J6)
+                        tip_vel, corr_F, corr_M, k4, loads[3], fm[3], w_vhub, w_om,
+                        np.bool_(False), J6)
             for a in range(3):
                 omb_m[a] += wts[3] * ys[9 + a] / n_sub
             for st in range(4):

@@ -67,6 +67,10 @@ Numba caching: ``cache=True`` does not notice edits in *called* modules (inflow.
 hexfdi/__init__.py keys the cache folder by the hash of the modules that hold kernels, so any
 edit of them recompiles. No ``fastmath``: reassociation and FMA contraction made the records
 depend on the compiling CPU and differ between a fresh compile and the cache (issue 18).
+The wrappers pass ``mode`` as ``np.int64(...)``: a bare literal makes numba compile
+``_rotor_core`` once per literal value (it was compiled 3 times, for modes 0, 1 and 3); one
+compile for all modes cut ``hexfdi compile`` from 58 to 52 s of CPU (issue 19,
+tests/sim/test_specialisations.py), the records bit-identical.
 """
 
 from __future__ import annotations
@@ -701,7 +705,7 @@ def _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x, mode):
 @njit(cache=True)
 def rotor_step(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx):
     """One rotor: loads (out_loads[8]) and inflow derivative (out_dx, m/s²); see module doc."""
-    _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, 0)
+    _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, np.int64(0))
 
 
 @njit(cache=True)
@@ -710,8 +714,8 @@ def rotors_step(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx):
     out_loads (n,8), out_dx (n·n_x,). Work arrays are allocated once per call."""
     w1, wA = _alloc_work(tab)
     d3 = wA.reshape((1,) + wA.shape)  # placeholders for the Jacobian arguments (mode 0)
-    _rotor_core(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, 0, w1, wA, d3, w1, d3,
-                wA)
+    _rotor_core(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, np.int64(0), w1, wA,
+                d3, w1, d3, wA)
 
 
 @njit(cache=True)
@@ -720,14 +724,14 @@ def rotors_step_jac(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, out
     out_J[i] = ∂(dx_i/dt)/∂x_i (1/s, hub frame; zero for a stopped rotor)."""
     w1, wA = _alloc_work(tab)
     wJ, wB, wC = _alloc_jac_work(tab)
-    _rotor_core(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, 3, w1, wA, out_J, wJ,
-                wB, wC)
+    _rotor_core(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, np.int64(3), w1, wA,
+                out_J, wJ, wB, wC)
 
 
 @njit(cache=True)
 def rotor_steady_target(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x):
     """Loads at x_inflow and the steady states ½L[V]⁻¹τ(x_inflow) (m/s, hub frame)."""
-    _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x, 1)
+    _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x, np.int64(1))
 
 
 # ================================================================================================
