@@ -106,7 +106,13 @@ _T_OFF_ER, _T_OFF_ETH, _T_OFF_ECW, _T_OFF_ES, _T_OFF_EC, _T_OFF_EPHI = range(16,
 # inflow-Jacobian tables: products T_a(ψ)T_b(ψ) of the distinct trig functions (pair-major,
 # n_pair × n_psi), and per state pair (k, l): the pair index and φ_k(r̄_i)φ_l(r̄_i) (n_r values)
 _T_OFF_TT, _T_OFF_PAIR, _T_OFF_PP, _T_NPAIR = 22, 23, 24, 25
-_T_HEADER = 26
+# the element basis again, element-major and zero-padded to whole blocks of _PROJ_BLOCK states:
+# Φ_k(e) at [e, k] (n_e × n_blocks·_PROJ_BLOCK), read by ``_load_projection``
+_T_OFF_EPHIT = 26
+_T_HEADER = 27
+# states ``_load_projection`` sums per pass over the elements, each in its own scalar
+# accumulator (13 = Peters–He 3×4; 16 accumulators spilled registers on AVX2: 388 ns per rotor)
+_PROJ_BLOCK = 13
 
 
 @dataclass(frozen=True)
@@ -232,9 +238,12 @@ def build_rotor_tables(
                           for l in range(model.n_states)] for k in range(model.n_states)], float)
     pp = np.array([[phi[k] * phi[l] for l in range(model.n_states)]
                    for k in range(model.n_states)])
+    n_w = _PROJ_BLOCK * -(-model.n_states // _PROJ_BLOCK)
+    e_phi_t = np.zeros((n_azimuth * n_radial, n_w))
+    e_phi_t[:, :model.n_states] = e_phi.T
     sections = [rbar, w, theta, chord, cos_t.ravel(), sin_t.ravel(), phi.ravel(), itab,
                 e_r, e_th, e_cw, e_s, e_c, e_phi.ravel(), tt.ravel(), pair_idx.ravel(),
-                pp.ravel()]
+                pp.ravel(), e_phi_t.ravel()]
     head = np.zeros(_T_HEADER)
     head[_T_NR], head[_T_NPSI] = n_radial, n_azimuth
     head[_T_NX], head[_T_MM] = model.n_states, m_max
@@ -242,7 +251,7 @@ def build_rotor_tables(
     for key, sec in zip(
         (_T_OFF_R, _T_OFF_W, _T_OFF_TH, _T_OFF_CH, _T_OFF_COS, _T_OFF_SIN, _T_OFF_PHI, _T_OFF_ITAB,
          _T_OFF_ER, _T_OFF_ETH, _T_OFF_ECW, _T_OFF_ES, _T_OFF_EC, _T_OFF_EPHI, _T_OFF_TT,
-         _T_OFF_PAIR, _T_OFF_PP),
+         _T_OFF_PAIR, _T_OFF_PP, _T_OFF_EPHIT),
         sections, strict=True,
     ):
         head[key] = pos
@@ -360,20 +369,41 @@ def _inflow_field(tab, xw, lambda_c, lam_e):
 @njit(cache=True)
 def _load_projection(tab, dfz_e, out):
     """out_k = Σ_e Φ_k(e) dF_z(e) (k = 0 … n_x−1), the load projections before the p_k·tscale
-    factor (``_inflow_field`` on the layout and the vectorisation)."""
+    factor.
+
+    Each out_k is one sum in element order from 0.0 (without fastmath a sum is a dependency
+    chain; the order is what keeps the bits). The chains of _PROJ_BLOCK states run side by side
+    in scalar accumulators, which LLVM keeps in registers, over the element-major basis
+    (``_T_OFF_EPHIT``): 259 ns per rotor against 580 ns for the previous k-innermost loop over
+    the state-major basis, whose n_x partial sums went through memory at every element
+    (issue 19, benchmarks/bench_profile.py; bit-identical, tests/sim/test_rotor.py)."""
     n_x = int(tab[_T_NX])
     n_e = int(tab[_T_NR]) * int(tab[_T_NPSI])
-    o = int(tab[_T_OFF_EPHI])
-    Phi = tab[o:o + n_x * n_e].reshape((n_x, n_e))
+    n_w = _PROJ_BLOCK * ((n_x + _PROJ_BLOCK - 1) // _PROJ_BLOCK)
+    o = int(tab[_T_OFF_EPHIT])
+    PT = tab[o:o + n_e * n_w].reshape((n_e, n_w))
     d = dfz_e[:n_e]
-    # k innermost: n_x independent sums, each still in element order (without fastmath a single
-    # sum is one dependency chain; interleaving the n_x chains keeps the bits, not the latency)
-    for k in range(n_x):
-        out[k] = 0.0
-    for e in range(n_e):
-        de = d[e]
-        for k in range(n_x):
-            out[k] += Phi[k, e] * de
+    for k0 in range(0, n_x, _PROJ_BLOCK):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = a9 = a10 = a11 = a12 = 0.0
+        for e in range(n_e):
+            de = d[e]
+            r = PT[e, k0:k0 + _PROJ_BLOCK]
+            a0 += r[0] * de
+            a1 += r[1] * de
+            a2 += r[2] * de
+            a3 += r[3] * de
+            a4 += r[4] * de
+            a5 += r[5] * de
+            a6 += r[6] * de
+            a7 += r[7] * de
+            a8 += r[8] * de
+            a9 += r[9] * de
+            a10 += r[10] * de
+            a11 += r[11] * de
+            a12 += r[12] * de
+        acc = (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12)
+        for j in range(min(_PROJ_BLOCK, n_x - k0)):
+            out[k0 + j] = acc[j]
 
 
 @njit(cache=True)

@@ -327,6 +327,20 @@ def test_vectorised_element_sums_equal_the_flat_scalar_loops(rp, inflow, n_r, n_
         assert np.max(np.abs(tau - ref)) <= 1e-12 * np.max(np.abs(ref))
 
 
+@pytest.mark.parametrize("inflow, n_h, p_max", [("peters_he", 3, 4), ("pitt_peters", 3, 4),
+                                                ("peters_he", 4, 6)])
+def test_the_blocked_load_projection_is_bit_identical_to_the_flat_sums(rp, inflow, n_h, p_max):
+    # 13, 3 and 24 states: one full block, a padded block, two blocks (rotor._PROJ_BLOCK)
+    tab = ro.build_rotor_tables(rp, inflow=inflow, n_harmonics=n_h, max_power=p_max)
+    n_x = ro.n_inflow_states(tab)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        dfz = rng.normal(0.0, 1.0, int(tab[ro._T_NR]) * int(tab[ro._T_NPSI]))
+        tau = np.full(n_x, np.nan)
+        ro._load_projection(tab, dfz, tau)
+        assert tau.tobytes() == _flat_projection_reference(tab, dfz).tobytes()
+
+
 def test_inflow_damping_equals_the_interpolated_inverse_gain_product():
     from hexfdi.sim import inflow as inf
 
