@@ -62,17 +62,69 @@ N_JAC_DEFAULT = 10
 RW_HEAD = 2  # then a (s×s), C (s×s), m (s), b (s), c (s)
 
 
+# rows of the stage product (I/hγ − J_i)⁻¹·r summed per pass in scalar accumulators that stay in
+# registers (13 = the Peters–He 3×4 states; the a0 … a12 of ``_stage_product``)
+STAGE_BLOCK = 13
+
+
 @njit(cache=True)
 def invert_stage_matrices(J6, d, inv6, work):
-    """inv6[i] = (d·I − J_i)⁻¹ for every rotor, d = 1/(hγ) (inflow's Gauss–Jordan with partial
-    pivoting; work: (n_x, n_x)); the stages then apply it as a matrix–vector product."""
+    """inv6[i] = ((d·I − J_i)⁻¹)ᵀ for every rotor, d = 1/(hγ) (inflow's Gauss–Jordan with
+    partial pivoting; work: (n_x, n_x)); the stages apply it as a matrix–vector product
+    (``_stage_product``), which reads the inverse column by column, so it is stored transposed
+    (the same numbers: a transpose only moves them)."""
     n = J6.shape[1]
     for r in range(J6.shape[0]):
         for i in range(n):
             for c in range(n):
                 work[i, c] = -J6[r, i, c]
             work[i, i] += d
-        invert_inplace(work, n, inv6[r])
+        M = inv6[r]
+        invert_inplace(work, n, M)
+        for i in range(n):
+            for c in range(i + 1, n):
+                t = M[i, c]
+                M[i, c] = M[c, i]
+                M[c, i] = t
+
+
+@njit(cache=True)
+def _stage_product(MT, rr, Ur):
+    """Ur = M·rr for one rotor, MT = Mᵀ (n_x, n_x): each Ur[k] = Σ_c M[k, c]·rr[c] is one sum in
+    column order from 0.0 (the order keeps the bits; no fastmath). Blocks of STAGE_BLOCK rows
+    run their sums side by side in scalar accumulators over the contiguous rows of Mᵀ; the
+    rows left over (n_x not a multiple of the block) sum through memory, k innermost. 214 ns
+    per 6-rotor stage against 544 ns for k innermost on every row (issue 19)."""
+    n = rr.shape[0]
+    n_full = n - n % STAGE_BLOCK
+    for k0 in range(0, n_full, STAGE_BLOCK):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = a9 = a10 = a11 = a12 = 0.0
+        for c in range(n):
+            rc = rr[c]
+            m = MT[c, k0:k0 + STAGE_BLOCK]
+            a0 += m[0] * rc
+            a1 += m[1] * rc
+            a2 += m[2] * rc
+            a3 += m[3] * rc
+            a4 += m[4] * rc
+            a5 += m[5] * rc
+            a6 += m[6] * rc
+            a7 += m[7] * rc
+            a8 += m[8] * rc
+            a9 += m[9] * rc
+            a10 += m[10] * rc
+            a11 += m[11] * rc
+            a12 += m[12] * rc
+        acc = (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12)
+        for j in range(STAGE_BLOCK):
+            Ur[k0 + j] = acc[j]
+    for k in range(n_full, n):
+        Ur[k] = 0.0
+    for c in range(n):
+        rc = rr[c]
+        m = MT[c]
+        for k in range(n_full, n):
+            Ur[k] += m[k] * rc
 
 
 # no fastmath anywhere in the kernels that feed records: reassociation and contraction (FMA)
@@ -86,7 +138,8 @@ def rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, vehicle, rot
     J_1..J_n_r): rigid body and motors explicit, inflow linearly implicit (Hairer & Wanner II
     §IV.7 (7.25), transformed variables u_i = Σ_j γ_ij k_j):
         (I/(hγ) − W) u_i = f(t + c_i h, y + Σ_j a_ij u_j) + Σ_j (C_ij/h) u_j,  y ← y + Σ m_j u_j.
-    F0/L0/fm0: f, loads and force/moment at (ts, y) (stage 1). Adds wsub·b_i-weighted stage
+    F0/L0/fm0: f, loads and force/moment at (ts, y) (stage 1); inv6: the transposed
+    (I/(hγ) − J_i)⁻¹ of ``invert_stage_matrices``. Adds wsub·b_i-weighted stage
     means of the hub loads, specific force, body rates and angular acceleration (for the booms);
     for the explicit rows k_i = h f_i, so Σ b_i f_i is exactly the mean slope of the step."""
     ap, n_x = vehicle.params, rotor_arrays.n_x
@@ -140,17 +193,8 @@ def rosw_substep(ts, h, wsub, y, F0, L0, fm0, U, rhs, ys, inv6, rw, vehicle, rot
             Ui[k] = hg * rhs[k]
         for r in range(n_r):
             o = i_in + r * n_x
-            Mi = inv6[r]
-            rr = rhs[o:o + n_x]
-            Ur = Ui[o:o + n_x]
-            # Ur = Mi·rr with k innermost: n_x independent sums, each in column order (one
-            # sum is a dependency chain without fastmath; interleaved they keep the bits)
-            for k in range(n_x):
-                Ur[k] = 0.0
-            for c in range(n_x):
-                rc = rr[c]
-                for k in range(n_x):
-                    Ur[k] += Mi[k, c] * rc
+            # Ur = (I/hγ − J_r)⁻¹·rr; inv6[r] holds the transpose (invert_stage_matrices)
+            _stage_product(inv6[r], rhs[o:o + n_x], Ui[o:o + n_x])
         wb = wsub * rw[o_b + i]
         for r in range(n_r):
             for c in range(N_HUB_LOADS):
