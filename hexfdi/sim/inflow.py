@@ -598,8 +598,11 @@ def _damping_linv_v(itab, X, V_T, V, x, out):
 @njit(cache=True)
 def inflow_damping(itab, X, V_T, V, x, out, work_A, work_b):
     """out = [V] L(X)⁻¹ x (or L(X)⁻¹ [V] x when the table's form is "linv_v"), the entries of L⁻¹
-    interpolated from the table on the fly (cubic Hermite, as ``inverse_gain``). work_A is
-    unused (signature of the solve variant)."""
+    interpolated from the table (cubic Hermite, as ``inverse_gain``). work_A (≥ n_c² + n_s²
+    elements, as for the solve variant; smaller: interpolated row by row) holds the
+    interpolated entries: one vectorised pass interpolates them all, then each row is one sum
+    in column order from 0.0, as before, so the bits are those of the previous c-outer loop
+    (107 ns per rotor against 207 ns, issue 19)."""
     n_c = int(itab[_H_NC])
     n_s = int(itab[_H_NS])
     off_vt = int(itab[_H_OFF_VT])
@@ -614,22 +617,28 @@ def inflow_damping(itab, X, V_T, V, x, out, work_A, work_b):
     D0 = itab[p0 + nv:p0 + 2 * nv]
     L1 = itab[p1:p1 + nv]
     D1 = itab[p1 + nv:p1 + 2 * nv]
+    flat = work_A.size >= nv
+    if flat:
+        Li = work_A.reshape(-1)[:nv]
+        for q in range(nv):
+            Li[q] = h00 * L0[q] + h10 * D0[q] + h01 * L1[q] + h11 * D1[q]
     for blk in range(2):
         nb = n_c if blk == 0 else n_s
         o = 0 if blk == 0 else n_c
         q0 = 0 if blk == 0 else n_c * n_c
-        # i innermost: nb independent sums, each in column order (bit-identical to one sum
-        # per row, without its dependency chain)
+        xb = x[o:o + nb]
         for i in range(nb):
-            out[o + i] = 0.0
-        for c in range(nb):
-            xc = x[o + c]
-            for i in range(nb):
-                q = q0 + i * nb + c
-                li = h00 * L0[q] + h10 * D0[q] + h01 * L1[q] + h11 * D1[q]
-                out[o + i] += li * xc
-        for i in range(nb):
-            out[o + i] *= V_T if itab[off_vt + o + i] > 0.5 else V
+            qi = q0 + i * nb
+            acc = 0.0
+            if flat:
+                r = Li[qi:qi + nb]
+                for c in range(nb):
+                    acc += r[c] * xb[c]
+            else:
+                for c in range(nb):
+                    q = qi + c
+                    acc += (h00 * L0[q] + h10 * D0[q] + h01 * L1[q] + h11 * D1[q]) * xb[c]
+            out[o + i] = acc * (V_T if itab[off_vt + o + i] > 0.5 else V)
 
 
 @njit(cache=True)
