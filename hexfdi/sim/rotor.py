@@ -52,11 +52,16 @@ No ``fastmath`` (reassociation, FMA contraction): records must be bit-identical 
 machines (issue 18; timings in docs/architecture.md "Simulator timings"). Every element loop
 reads the tables through
 contiguous views indexed by range(), which lets numba drop its negative-index wrap-around so LLVM
-vectorises the 96-long loops (``_inflow_field``, ``_load_projection``, the BET pass, the
-Jacobian's azimuth sums; results equal the flat-index loops to round-off, 2e-16 in the loads,
-tests/sim/test_rotor.py). A separable λ = λ_c + Σ_q T_q(ψ_j) C_q(r̄_i) over the 7 distinct trig
+vectorises the 96-long loops (``_inflow_field``, the BET pass, the Jacobian's azimuth sums;
+results equal the flat-index loops to round-off, 2e-16 in the loads, tests/sim/test_rotor.py).
+``_load_projection`` sums its 13 projections side by side in scalar accumulators over an
+element-major copy of the basis instead (bit-identical to the flat sums, 2.2× faster; issue
+19). A separable λ = λ_c + Σ_q T_q(ψ_j) C_q(r̄_i) over the 7 distinct trig
 functions (instead of 13 states per element) was measured slower (8.7 µs): its 8-long radial
-loops do not vectorise.
+loops do not vectorise. Per rotor and evaluation (benchmarks/bench_profile.py, issue 19, one
+core at load 6–9): element pass 0.40 µs (vectorised over the 96 elements), disk sums 0.15 µs
+(7 sums in element order, latency-bound), λ field 0.20 µs, τ projection 0.26 µs, [V]L⁻¹α
+0.11 µs, flow parameters 0.03 µs.
 
 Python-side helpers: ``steady_inflow(omega, s, v_hub_b, rp, tab)`` → equilibrium states (trim and
 initialisation), ``hover_performance(omegas, rp, tab)``, ``hover_omega_for_thrust(T, rp, tab)``,
