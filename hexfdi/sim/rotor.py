@@ -75,7 +75,9 @@ depend on the compiling CPU and differ between a fresh compile and the cache (is
 The wrappers pass ``mode`` as ``np.int64(...)``: a bare literal makes numba compile
 ``_rotor_core`` once per literal value (it was compiled 3 times, for modes 0, 1 and 3); one
 compile for all modes cut ``hexfdi compile`` from 58 to 52 s of CPU (issue 19,
-tests/sim/test_specialisations.py), the records bit-identical.
+tests/sim/test_specialisations.py), the records bit-identical. The blocked sums of issue 19
+(``_load_projection``, inflow.inflow_damping, integrators._stage_product) then added more than
+that back: 65 s (median of 2 cold compiles, load 4–6), for a 1.23× faster time loop.
 """
 
 from __future__ import annotations
