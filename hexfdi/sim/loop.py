@@ -211,7 +211,8 @@ def run_loop(run, vehicle, rotor_arrays, control, booms, dist, out_rec, out_full
     boom_thrust = opts[LO_BOOM_THRUST] > 0.5
     boom_loads = np.zeros((n_r, rotor.N_LOADS))  # the thrust-only boom loads (tip_loads=thrust)
     wts = np.array([1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0])
-    # Rosenbrock-W: inflow Jacobian, (I/(hγ) − J_i)⁻¹ per rotor, stage increments U_i
+    # Rosenbrock-W: inflow Jacobian, (I/(hγ) − J_i)⁻¹ per rotor (stored transposed), stage
+    # increments U_i
     J6 = np.zeros((n_r, n_x, n_x))
     inv6 = np.zeros((n_r, n_x, n_x))
     w_inv = np.zeros((n_x, n_x))
