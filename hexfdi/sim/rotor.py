@@ -52,11 +52,16 @@ No ``fastmath`` (reassociation, FMA contraction): records must be bit-identical 
 machines (issue 18; timings in docs/architecture.md "Simulator timings"). Every element loop
 reads the tables through
 contiguous views indexed by range(), which lets numba drop its negative-index wrap-around so LLVM
-vectorises the 96-long loops (``_inflow_field``, ``_load_projection``, the BET pass, the
-Jacobian's azimuth sums; results equal the flat-index loops to round-off, 2e-16 in the loads,
-tests/sim/test_rotor.py). A separable λ = λ_c + Σ_q T_q(ψ_j) C_q(r̄_i) over the 7 distinct trig
+vectorises the 96-long loops (``_inflow_field``, the BET pass, the Jacobian's azimuth sums;
+results equal the flat-index loops to round-off, 2e-16 in the loads, tests/sim/test_rotor.py).
+``_load_projection`` sums its 13 projections side by side in scalar accumulators over an
+element-major copy of the basis instead (bit-identical to the flat sums, 2.2× faster; issue
+19). A separable λ = λ_c + Σ_q T_q(ψ_j) C_q(r̄_i) over the 7 distinct trig
 functions (instead of 13 states per element) was measured slower (8.7 µs): its 8-long radial
-loops do not vectorise.
+loops do not vectorise. Per rotor and evaluation (benchmarks/bench_profile.py, issue 19, one
+core at load 6–9): element pass 0.40 µs (vectorised over the 96 elements), disk sums 0.15 µs
+(7 sums in element order, latency-bound), λ field 0.20 µs, τ projection 0.26 µs, [V]L⁻¹α
+0.11 µs, flow parameters 0.03 µs.
 
 Python-side helpers: ``steady_inflow(omega, s, v_hub_b, rp, tab)`` → equilibrium states (trim and
 initialisation), ``hover_performance(omegas, rp, tab)``, ``hover_omega_for_thrust(T, rp, tab)``,
@@ -67,6 +72,12 @@ Numba caching: ``cache=True`` does not notice edits in *called* modules (inflow.
 hexfdi/__init__.py keys the cache folder by the hash of the modules that hold kernels, so any
 edit of them recompiles. No ``fastmath``: reassociation and FMA contraction made the records
 depend on the compiling CPU and differ between a fresh compile and the cache (issue 18).
+The wrappers pass ``mode`` as ``np.int64(...)``: a bare literal makes numba compile
+``_rotor_core`` once per literal value (it was compiled 3 times, for modes 0, 1 and 3); one
+compile for all modes cut ``hexfdi compile`` from 58 to 52 s of CPU (issue 19,
+tests/sim/test_specialisations.py), the records bit-identical. The blocked sums of issue 19
+(``_load_projection``, inflow.inflow_damping, integrators._stage_product) then added more than
+that back: 65 s (median of 2 cold compiles, load 4–6), for a 1.23× faster time loop.
 """
 
 from __future__ import annotations
@@ -102,7 +113,13 @@ _T_OFF_ER, _T_OFF_ETH, _T_OFF_ECW, _T_OFF_ES, _T_OFF_EC, _T_OFF_EPHI = range(16,
 # inflow-Jacobian tables: products T_a(ψ)T_b(ψ) of the distinct trig functions (pair-major,
 # n_pair × n_psi), and per state pair (k, l): the pair index and φ_k(r̄_i)φ_l(r̄_i) (n_r values)
 _T_OFF_TT, _T_OFF_PAIR, _T_OFF_PP, _T_NPAIR = 22, 23, 24, 25
-_T_HEADER = 26
+# the element basis again, element-major and zero-padded to whole blocks of _PROJ_BLOCK states:
+# Φ_k(e) at [e, k] (n_e × n_blocks·_PROJ_BLOCK), read by ``_load_projection``
+_T_OFF_EPHIT = 26
+_T_HEADER = 27
+# states ``_load_projection`` sums per pass over the elements, each in its own scalar
+# accumulator (13 = Peters–He 3×4; 16 accumulators spilled registers on AVX2: 388 ns per rotor)
+_PROJ_BLOCK = 13
 
 
 @dataclass(frozen=True)
@@ -213,9 +230,12 @@ def build_rotor_tables(
                           for l in range(model.n_states)] for k in range(model.n_states)], float)
     pp = np.array([[phi[k] * phi[l] for l in range(model.n_states)]
                    for k in range(model.n_states)])
+    n_w = _PROJ_BLOCK * -(-model.n_states // _PROJ_BLOCK)
+    e_phi_t = np.zeros((n_azimuth * n_radial, n_w))
+    e_phi_t[:, :model.n_states] = e_phi.T
     sections = [rbar, w, theta, chord, cos_t.ravel(), sin_t.ravel(), phi.ravel(), itab,
                 e_r, e_th, e_cw, e_s, e_c, e_phi.ravel(), tt.ravel(), pair_idx.ravel(),
-                pp.ravel()]
+                pp.ravel(), e_phi_t.ravel()]
     head = np.zeros(_T_HEADER)
     head[_T_NR], head[_T_NPSI] = n_radial, n_azimuth
     head[_T_NX], head[_T_MM] = model.n_states, m_max
@@ -223,7 +243,7 @@ def build_rotor_tables(
     for key, sec in zip(
         (_T_OFF_R, _T_OFF_W, _T_OFF_TH, _T_OFF_CH, _T_OFF_COS, _T_OFF_SIN, _T_OFF_PHI, _T_OFF_ITAB,
          _T_OFF_ER, _T_OFF_ETH, _T_OFF_ECW, _T_OFF_ES, _T_OFF_EC, _T_OFF_EPHI, _T_OFF_TT,
-         _T_OFF_PAIR, _T_OFF_PP),
+         _T_OFF_PAIR, _T_OFF_PP, _T_OFF_EPHIT),
         sections, strict=True,
     ):
         head[key] = pos
@@ -341,20 +361,41 @@ def _inflow_field(tab, xw, lambda_c, lam_e):
 @njit(cache=True)
 def _load_projection(tab, dfz_e, out):
     """out_k = Σ_e Φ_k(e) dF_z(e) (k = 0 … n_x−1), the load projections before the p_k·tscale
-    factor (``_inflow_field`` on the layout and the vectorisation)."""
+    factor.
+
+    Each out_k is one sum in element order from 0.0 (without fastmath a sum is a dependency
+    chain; the order is what keeps the bits). The chains of _PROJ_BLOCK states run side by side
+    in scalar accumulators, which LLVM keeps in registers, over the element-major basis
+    (``_T_OFF_EPHIT``): 259 ns per rotor against 580 ns for the previous k-innermost loop over
+    the state-major basis, whose n_x partial sums went through memory at every element
+    (issue 19, benchmarks/bench_profile.py; bit-identical, tests/sim/test_rotor.py)."""
     n_x = int(tab[_T_NX])
     n_e = int(tab[_T_NR]) * int(tab[_T_NPSI])
-    o = int(tab[_T_OFF_EPHI])
-    Phi = tab[o:o + n_x * n_e].reshape((n_x, n_e))
+    n_w = _PROJ_BLOCK * ((n_x + _PROJ_BLOCK - 1) // _PROJ_BLOCK)
+    o = int(tab[_T_OFF_EPHIT])
+    PT = tab[o:o + n_e * n_w].reshape((n_e, n_w))
     d = dfz_e[:n_e]
-    # k innermost: n_x independent sums, each still in element order (without fastmath a single
-    # sum is one dependency chain; interleaving the n_x chains keeps the bits, not the latency)
-    for k in range(n_x):
-        out[k] = 0.0
-    for e in range(n_e):
-        de = d[e]
-        for k in range(n_x):
-            out[k] += Phi[k, e] * de
+    for k0 in range(0, n_x, _PROJ_BLOCK):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = a9 = a10 = a11 = a12 = 0.0
+        for e in range(n_e):
+            de = d[e]
+            r = PT[e, k0:k0 + _PROJ_BLOCK]
+            a0 += r[0] * de
+            a1 += r[1] * de
+            a2 += r[2] * de
+            a3 += r[3] * de
+            a4 += r[4] * de
+            a5 += r[5] * de
+            a6 += r[6] * de
+            a7 += r[7] * de
+            a8 += r[8] * de
+            a9 += r[9] * de
+            a10 += r[10] * de
+            a11 += r[11] * de
+            a12 += r[12] * de
+        acc = (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12)
+        for j in range(min(_PROJ_BLOCK, n_x - k0)):
+            out[k0 + j] = acc[j]
 
 
 @njit(cache=True)
@@ -686,7 +727,7 @@ def _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x, mode):
 @njit(cache=True)
 def rotor_step(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx):
     """One rotor: loads (out_loads[8]) and inflow derivative (out_dx, m/s²); see module doc."""
-    _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, 0)
+    _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, np.int64(0))
 
 
 @njit(cache=True)
@@ -695,8 +736,8 @@ def rotors_step(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx):
     out_loads (n,8), out_dx (n·n_x,). Work arrays are allocated once per call."""
     w1, wA = _alloc_work(tab)
     d3 = wA.reshape((1,) + wA.shape)  # placeholders for the Jacobian arguments (mode 0)
-    _rotor_core(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, 0, w1, wA, d3, w1, d3,
-                wA)
+    _rotor_core(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, np.int64(0), w1, wA,
+                d3, w1, d3, wA)
 
 
 @njit(cache=True)
@@ -705,14 +746,14 @@ def rotors_step_jac(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, out
     out_J[i] = ∂(dx_i/dt)/∂x_i (1/s, hub frame; zero for a stopped rotor)."""
     w1, wA = _alloc_work(tab)
     wJ, wB, wC = _alloc_jac_work(tab)
-    _rotor_core(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, 3, w1, wA, out_J, wJ,
-                wB, wC)
+    _rotor_core(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_dx, np.int64(3), w1, wA,
+                out_J, wJ, wB, wC)
 
 
 @njit(cache=True)
 def rotor_steady_target(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x):
     """Loads at x_inflow and the steady states ½L[V]⁻¹τ(x_inflow) (m/s, hub frame)."""
-    _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x, 1)
+    _rotor_single(omega, s, v_hub_b, x_inflow, rp, tab, out_loads, out_x, np.int64(1))
 
 
 # ================================================================================================
