@@ -25,7 +25,8 @@ is today's ``model.json`` and its decisions do not move.
 Bundle document of the other methods (``format`` = hexfdi.diagnoser/1)::
 
     {"format", "method", "classes", "channels", "window_s", "stride_s", "fs",
-     "classifier": {"kind": "linear" | "mlp", "features": "raw" | "normalised", ...},
+     "classifier": {"kind": "linear" | "mlp", "features": "raw" | "normalised", ...,
+                    "inputs": [names]  (optional: a subset of the channels or std_<c>)},
      "rule": {"kind": "argmax" | "k_of_n" | "cusum", ...},
      "quantifier": {"kind": "poly" | "poly_hetero", "rotors": {"<k>": {...}}},
      "provenance": {...}}
@@ -126,6 +127,47 @@ def normalised_strain(m: np.ndarray, j: int) -> float:
         mu += float(v)
     mu /= m.shape[0]
     return (mu - float(m[j])) / mu
+
+
+def classifier_inputs(names: Any, channels: Sequence[str]
+                      ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The classifier's inputs when it reads a subset of the window means or derived features
+    (``classifier.inputs``; absent: every channel in order, as the paper's perceptron).
+
+    Each name is a channel of the bundle (its window mean) or ``std_<c>``, the window standard
+    deviation of channel ``<c>``, which needs ``<c>`` and ``sq_<c>`` (the squared signal, whose
+    window mean is E[c²]) among the channels: std = sqrt(max(E[c²] − E[c]², 0)). Returns
+    (index of the mean, index of the mean square or −1) per input.
+    """
+    if names is None:
+        return None
+    if isinstance(names, str) or not isinstance(names, Sequence) or not names:
+        raise _err("classifier.inputs", f"= {names!r} must be a non-empty list of channel "
+                   "names")
+    chan = list(channels)
+    mean_i, sq_i = [], []
+    for n in names:
+        n = str(n)
+        if n in chan:
+            mean_i.append(chan.index(n))
+            sq_i.append(-1)
+        elif n.startswith("std_") and n[4:] in chan and f"sq_{n[4:]}" in chan:
+            mean_i.append(chan.index(n[4:]))
+            sq_i.append(chan.index(f"sq_{n[4:]}"))
+        else:
+            raise _err("classifier.inputs", f"{n!r} is neither a channel ({', '.join(chan)}) "
+                       "nor std_<c> of a channel c with sq_<c>")
+    return np.asarray(mean_i, dtype=np.int64), np.asarray(sq_i, dtype=np.int64)
+
+
+def input_features(m: np.ndarray, inputs: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """The classifier inputs of ``classifier_inputs`` from one window's means."""
+    mean_i, sq_i = inputs
+    f = m[mean_i].astype(np.float64)
+    s = sq_i >= 0
+    if s.any():
+        f[s] = np.sqrt(np.maximum(m[sq_i[s]] - f[s] ** 2, 0.0))
+    return f
 
 
 # ------------------------------------------------------------------------------------------
@@ -379,8 +421,10 @@ class Composite:
                 raise _err(key, f"= {v!r} must be a positive number")
         self.window_s, self.stride_s, self.fs = (float(doc[k]) for k in
                                                  ("window_s", "stride_s", "fs"))
-        K, c = len(self.classes), len(self.channels)
+        K = len(self.classes)
         cd, rd, qd = (dict(doc.get(k) or {}) for k in ("classifier", "rule", "quantifier"))
+        self.inputs = classifier_inputs(cd.get("inputs"), self.channels)
+        c = len(self.channels) if self.inputs is None else len(self.inputs[0])
         for what, table, d in (("classifier", CLASSIFIERS, cd), ("rule", RULES, rd),
                                ("quantifier", QUANTIFIERS, qd)):
             if d.get("kind") not in table:
@@ -410,7 +454,7 @@ class Composite:
     def step(self, m: np.ndarray) -> np.ndarray:
         K = len(self.classes)
         out = np.empty(K + 4)
-        p = self.classifier.proba(m)
+        p = self.classifier.proba(m if self.inputs is None else input_features(m, self.inputs))
         i = self.rule.update(p)
         k = self.classes[i]
         out[0] = k

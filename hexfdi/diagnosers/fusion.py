@@ -160,3 +160,117 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+# ------------------------------------------------------------------------------------------
+# fusion sets as rows of the diagnoser table (hexfdi.report.diagnosers)
+# ------------------------------------------------------------------------------------------
+#
+# Each set becomes a diagnoser bundle (hexfdi.diagnosers.base.Composite): the paper's perceptron
+# fitted on the set's window features (``classifier.inputs``), the argmax rule and the paper's
+# strain regressions as quantifier (every row quantifies from x = (μ_ε − ε_k)/μ_ε: the fusion
+# question is the classifier's inputs). It decides on the same 1 s / 0.1 s windows as every
+# other row and is scored by the same metrics code (Table 4 columns, ECE, µs per decision).
+# Why rows of the report and not ``model=<name>`` methods of the stages: the train stage's
+# feature table holds the strain window means only (``features.channels``, hexfdi/config.py, not
+# this package's) and the monitor's plausibility limits (hexfdi/monitor/plausibility.py) are one
+# strain vector applied to every channel (an accelerometer's −9.8 m/s² is an out-of-range
+# strain); a selectable fusion method needs per-channel-kind limits there first.
+# Withheld windows: a window is withheld when the monitor's strain path withholds it (the same
+# windows as every other row) or the extra channels' sample checks do (NaN, gap, dead channel;
+# no plausibility limits on the non-strain channels: the simplification above).
+
+ROWS = {f"fusion_{k}": k for k in SETS}
+SQ_TIP = tuple(f"sq_{c}" for c in TIP)
+ALL_CHANNELS = STRAIN + IMU + TIP + SQ_TIP
+
+
+def set_channels(name: str) -> tuple[str, ...]:
+    """The bundle channels of set ``name``: the strains (the quantifier's) first, then the
+    set's other channels, then ``sq_<c>`` of the channels whose window std it reads."""
+    means, stds = SETS[name]
+    extra = [c for c in means if c not in STRAIN]
+    return STRAIN + tuple(extra) + tuple(f"sq_{c}" for c in stds)
+
+
+def set_inputs(name: str) -> list[str]:
+    """The classifier inputs of set ``name`` (``classifier.inputs`` names)."""
+    means, stds = SETS[name]
+    return list(means) + [f"std_{c}" for c in stds]
+
+
+def record_matrix(df: pd.DataFrame) -> np.ndarray:
+    """(n, len(ALL_CHANNELS)) samples of a record: its channels, then the squared tip signals."""
+    X = df[list(STRAIN + IMU + TIP)].to_numpy(np.float64)
+    return np.hstack([X, X[:, len(STRAIN) + len(IMU):] ** 2])
+
+
+def train_windows(cfg: Any, ids: Sequence[str]) -> pd.DataFrame:
+    """Disjoint labelled training windows (means, tip stds) of the records ``ids``."""
+    from hexfdi.io import read_record
+
+    parts = []
+    for sid in ids:
+        df, meta = read_record(Path(cfg.paths.sim_dir) / f"{sid}.parquet",
+                               columns=["t", *dict.fromkeys(STRAIN + IMU + TIP)])
+        parts.append(windows(df, meta, float(cfg.features.window)))
+    return pd.concat(parts, ignore_index=True)
+
+
+def fit_row(name: str, train: pd.DataFrame, cfg: Any, ctx: Any, quantifier: Mapping[str, Any]
+            ) -> dict[str, Any]:
+    """The bundle document of row ``fusion_<name>``: the train stage's perceptron recipe (as
+    ``fit_and_score``) on the set's features, the paper's quantifier."""
+    import dataclasses
+
+    from hexfdi.diagnosers.base import document
+    from hexfdi.features import balance
+    from hexfdi.models import perceptron as pmod
+
+    cols = columns(name)
+    tr = train.sort_values(["scenario_id", "t_end"], kind="stable").reset_index(drop=True)
+    bal = tr[balance(tr["label"].to_numpy(), int(cfg.grid.seed))]
+    X, y = bal[cols].to_numpy(np.float64), bal["label"].to_numpy(np.int64)
+    pc = cfg.model.perceptron
+    split = pmod.stratified_split(y, list(pc.split), int(pc.seed))
+    res = pmod.train_perceptron(X[split.learn], y[split.learn], X[split.val], y[split.val], pc,
+                                ctx.classes.classes, tuple(cols))
+    classifier = {"kind": "linear", "features": "raw", "mean": res.scaler.mean.tolist(),
+                  "scale": res.scaler.scale.tolist(), "weight": res.weight.tolist(),
+                  "bias": res.bias.tolist(), "inputs": set_inputs(name)}
+    c = dataclasses.replace(ctx, channels=set_channels(name))
+    return document(f"fusion_{name}", c, classifier, quantifier,
+                    extra={"epochs": int(res.epochs), "train_windows": int(len(bal))})
+
+
+def test_streams(cfg: Any, strain_streams: Sequence[Any], fs: float, window_s: float,
+                 stride_s: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, dict]]:
+    """(t_end, means over ALL_CHANNELS, flags, scenario) per test record, on the windows of
+    ``strain_streams`` (the monitor stage's; their flags kept, the extra channels' sample
+    flags added)."""
+    from hexfdi.diagnosers.stream import carrier
+    from hexfdi.io import read_record
+    from hexfdi.monitor.batch import decide_record as batch_decide
+
+    packed = carrier(ALL_CHANNELS, fs, window_s, stride_s)
+    out = []
+    for t_s, _, f_s, meta in strain_streams:
+        df, _ = read_record(Path(cfg.paths.sim_dir) / f"{meta['id']}.parquet",
+                            columns=["t", *dict.fromkeys(STRAIN + IMU + TIP)])
+        dec, means = batch_decide(None, df["t"].to_numpy(np.float64), record_matrix(df),
+                                  packed=packed, limits=np.empty(0), with_means=True)
+        t_e = dec["t"].to_numpy(np.float64)
+        if not np.array_equal(t_e, t_s):
+            raise RuntimeError(f"fusion windows of {meta['id']!r} do not match the monitor's "
+                               f"({t_e.size} vs {t_s.size} windows)")
+        f_e = dec["flag"].astype(str).to_numpy()
+        flags = np.where(f_s != "", f_s, f_e)
+        out.append((t_e, np.asarray(means, dtype=np.float64), flags, meta))
+    return out
+
+
+def select(streams: Sequence[Any], name: str) -> list[tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                             dict]]:
+    """The streams of ``test_streams`` restricted to set ``name``'s bundle channels."""
+    j = [ALL_CHANNELS.index(c) for c in set_channels(name)]
+    return [(t, m[:, j], f, meta) for t, m, f, meta in streams]

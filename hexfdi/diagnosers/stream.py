@@ -84,7 +84,7 @@ def decide_windows(decider: Any, t_end: Any, means: Any, flags: Any) -> pd.DataF
     flags = np.asarray(flags, dtype=object).astype(str)
     rows = np.full((t_end.size, K + 4), math.nan)
     rows[:, 0] = -1.0
-    text = flags.copy()
+    text = flags.astype(object)  # a '<U1' copy would cut 'd_hat_clipped' to 'd'
     decider.reset()
     for r in range(t_end.size):
         if flags[r] != "":

@@ -291,6 +291,15 @@ def merge_rows(new: pd.DataFrame, old: pd.DataFrame | None, order: Sequence[str]
                             kind="stable").reset_index(drop=True)
 
 
+def row_names() -> tuple[str, ...]:
+    """The rows of the table in order: every registered method, then the fusion sets
+    (hexfdi.diagnosers.fusion.ROWS: rows of this report, not methods of the stages)."""
+    from hexfdi import diagnosers as registry
+    from hexfdi.diagnosers import fusion
+
+    return (*registry.names(), *fusion.ROWS)
+
+
 def _digest(path: Path) -> str:
     import hashlib
 
@@ -301,6 +310,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     from hexfdi import diagnosers as registry
     from hexfdi import labels, tracking
     from hexfdi.config import ConfigError
+    from hexfdi.diagnosers import fusion
     from hexfdi.diagnosers.base import FitContext
     from hexfdi.diagnosers.fitting import linear_from_bundle, poly_from_bundle
     from hexfdi.io import read_record
@@ -309,7 +319,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     from hexfdi.stages.report import load_study
 
     t_start = time.perf_counter()
-    methods = list(methods or registry.names())
+    methods = list(methods or row_names())
     paths = cfg.paths
     study = str(cfg.study)
     name = "diagnosers" if study == "default" else f"diagnosers-{study}"
@@ -329,7 +339,8 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     test = idx[idx["phase"] == "test"]
     train_ids = idx.loc[idx["phase"] == "train", "id"].tolist()
     window, stride, fs = paper.window_s, float(cfg.features.stride), paper.fs
-    need_train = any(getattr(registry.get(m), "needs_streams", False) for m in methods)
+    need_train = any(getattr(registry.get(m), "needs_streams", False) for m in methods
+                     if m not in fusion.ROWS)
     log.info("windowing %d train and %d test records", len(train_ids) if need_train else 0,
              len(test))
     tr_streams = (window_streams(cfg, train_ids, paper.channels, fs, window, stride)
@@ -349,13 +360,31 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
                      provenance={"study": study, "git_commit": tracking.git_commit()})
     stamp = f"{tracking.git_commit()[:7]} features {_digest(Path(paths.features))}"
     rows, curves, docs, annotated = [], {}, {}, {}
+    fu: dict[str, Any] = {}  # fusion rows: training windows and test streams, made once
     for m in methods:
         t0 = time.perf_counter()
-        mc = registry.method_config(m)
-        doc = (json.loads(model_path.read_text()) if m == "paper"
-               else registry.get(m).fit(table, mc["params"], ctx))
-        dec = registry.load(doc)
-        decisions = decide_all(dec, te_streams)
+        if m in fusion.ROWS:
+            if not fu:
+                fu["train"] = fusion.train_windows(cfg, train_ids)
+                fu["test"] = fusion.test_streams(cfg, te_streams, fs, window, stride)
+                rec_all, _ = read_record(Path(paths.sim_dir) / f"{probe['id']}.parquet",
+                                         columns=["t", *dict.fromkeys(
+                                             fusion.STRAIN + fusion.IMU + fusion.TIP)])
+                fu["probe"] = fusion.record_matrix(rec_all)
+            name = fusion.ROWS[m]
+            doc = fusion.fit_row(name, fu["train"], cfg, ctx, poly_from_bundle(paper))
+            dec = registry.load(doc)
+            streams = fusion.select(fu["test"], name)
+            decisions = decide_all(dec, streams)
+            j = [fusion.ALL_CHANNELS.index(c) for c in fusion.set_channels(name)]
+            cost = decision_cost(dec, t_probe, fu["probe"][:, j], np.empty(0))
+        else:
+            mc = registry.method_config(m)
+            doc = (json.loads(model_path.read_text()) if m == "paper"
+                   else registry.get(m).fit(table, mc["params"], ctx))
+            dec = registry.load(doc)
+            decisions = decide_all(dec, te_streams)
+            cost = decision_cost(dec, t_probe, X_probe, lim)
         if m == "paper":
             same, n = _check_paper(decisions, te_streams, Path(paths.monitor_dir))
             log.info("paper: %d of %d test records decided bit for bit as the monitor stage",
@@ -367,7 +396,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
         res_dir.mkdir(parents=True, exist_ok=True)
         write_json_atomic(res_dir / f"{m}.json", doc)
         text = json.dumps(doc, allow_nan=False)
-        row = {"method": m, **row, "us_per_decision": decision_cost(dec, t_probe, X_probe, lim),
+        row = {"method": m, **row, "us_per_decision": cost,
                "model_bytes": len(text.encode()), "n_params": n_params(doc)}
         row.update(targets(row))
         row["computed_at"] = stamp
@@ -406,7 +435,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     out.mkdir(parents=True, exist_ok=True)
     if only:  # the other methods' rows, bundles and sweep of the earlier run, as they were
         old = pd.read_csv(out / "table.csv") if (out / "table.csv").exists() else None
-        df = merge_rows(df, old, registry.names())
+        df = merge_rows(df, old, row_names())
         for m in df["method"]:
             b = out / "bundles" / f"{m}.json"
             if m not in docs and b.exists():
@@ -613,7 +642,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from hexfdi import diagnosers as registry
 
         for m in methods or ():
-            registry.get(m)  # an unknown name: one line, exit 2, before any work
+            if m not in row_names():  # an unknown name: one line, exit 2, before any work
+                registry.get(m)
         cfg = compose(["grid=table1", *args] if not any(a.startswith("grid=") for a in args)
                       else args)
         return run(cfg, methods, only)
