@@ -5,7 +5,7 @@
 # 570 new scenarios (135 train, 435 test; 19,800 simulated seconds). Their ids
 # (train-fault-r3-d50-v6-m3, ...) are new, so their seeds (sha256 of the grid seed and the id)
 # collide with none of Table 1's. The new blocks come last so that no block index of Table 1 moves.
-# Keep the first ten blocks equal to table1.yaml (tests/diagnosers/test_every_rotor_grid.py checks it).
+# Keep the first nine blocks (Table 1 and its figure block) equal to table1.yaml (tests/diagnosers/test_every_rotor_grid.py checks it).
 # Train the 7-class problem on it with model.regression.rotors=[1,2,3,4,5,6] (hexfdi/labels.py:
 # the class set is healthy + the rotors that have a quantifier).
 defaults:

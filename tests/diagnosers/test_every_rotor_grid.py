@@ -47,3 +47,22 @@ def test_no_id_or_seed_collides_with_table1(grids):
     assert len({s.id for s in every}) == len(every)
     assert len({s.seed for s in every}) == len(every)
     assert not {s.seed for s in every[len(t1):]} & {s.seed for s in t1}
+
+
+def test_gust_augmentation_adds_only_training_gusts_and_leaves_table1_and_its_test_grid(grids):
+    import math
+
+    t1, _ = grids
+    aug = expand_grid(compose(["grid=table1_gust_aug"]).grid)
+    assert [(s.id, s.seed, s.overrides()) for s in aug[:len(t1)]] == [
+        (s.id, s.seed, s.overrides()) for s in t1]
+    new = aug[len(t1):]
+    assert len(new) == 48 and sum(s.duration for s in new) == 480.0
+    assert {(s.phase, s.kind, s.turbulence) for s in new} == {("train", "gust", "severe")}
+    assert {s.gust_magnitude for s in new} == {4.0, 12.0}
+    test_dirs = {s.gust_direction for s in t1 if s.phase == "test" and s.kind == "gust"}
+    for s in new:  # face diagonals: two components of 1/sqrt(2), none a test direction
+        assert sorted(abs(c) for c in s.gust_direction) == pytest.approx(
+            [0.0, math.sqrt(0.5), math.sqrt(0.5)])
+        assert s.gust_direction not in test_dirs
+    assert not {s.seed for s in new} & {s.seed for s in t1}
