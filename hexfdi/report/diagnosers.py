@@ -601,17 +601,22 @@ LEFT_OUT = """## How to use, and what is left out
   `snakemake all --config 'overrides=[model=kofn]' study=<s>` gives that method's Table 4.
   An unknown name is one line, exit 2. This report fits every method itself on the default
   study's table (same code: `hexfdi.train.fit_diagnoser` is the stage's).
-- **Local + remote fusion, measured apart** (`python -m hexfdi.diagnosers.fusion`,
-  `fusion.md`/`fusion.csv`): the paper's perceptron on strains (local), IMU (remote), both, and
-  boom-tip accelerations, window classification per health kind. They are not yet rows of
-  this table: the monitor's input contract and plausibility checks
-  (`hexfdi/monitor/contract.py`, `plausibility.py`) are strain-only (an accelerometer's
-  −9.8 m/s² is an out-of-range strain to them), so a stage-selectable fusion diagnoser needs
-  per-channel-kind checks first.
-- **Left out: the 7-class problem** (rotors 3–5 simulated in an extra grid with Table 1's
-  levels) and **training-set augmentation** with extra gust scenarios: both need new
-  simulations, and this session had no CPU for them. The class set supports it
-  (`hexfdi.labels.every_rotor`, `model.regression.rotors=[1,2,3,4,5,6]`), not run.
+- **Local + remote fusion as rows** (`fusion_local`, `fusion_remote`, `fusion_both`,
+  `fusion_tip`; `hexfdi/diagnosers/fusion.py`): the paper's perceptron fitted on each feature
+  set (strains; IMU accelerations, rates and attitude; both; boom-tip accelerations, window
+  means and standard deviations), the argmax rule and the paper's strain quantifier, decided on
+  the same windows and scored by the same code as every row. They are rows of this report, not
+  `model=<name>` methods of the stages: the train stage's feature table holds strain means only
+  (`features.channels`) and the monitor's plausibility limits are one strain vector applied to
+  every channel (an accelerometer's -9.8 m/s² is an out-of-range strain to them), so a
+  stage-selectable fusion method needs per-channel-kind limits first. Their non-strain channels
+  get the sample checks only (NaN, gap, dead channel), and a window the strain path withholds
+  is withheld for them too. `python -m hexfdi.diagnosers.fusion` keeps the older
+  per-window figure (`fusion.md`).
+- **Every rotor a class** and **gust augmentation**: `every_rotor.md`
+  (`python -m hexfdi.diagnosers.every_rotor`, the 7-class study on
+  `grid=table1_every_rotor`) and the `paper_gust_aug` row (the paper's method trained on
+  `grid=table1_gust_aug`, decided on the same test records), README sections below the table.
 - **Hyper-parameters** are chosen on a 25 % split of the *training* scenarios by health kind
   (`hexfdi/diagnosers/fitting.py`); the test grid is used for the table and the threshold
   sweep of the sequential rules only (the sweep is a characteristic, its operating point is the
