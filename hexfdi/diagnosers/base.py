@@ -439,12 +439,17 @@ class Composite:
             if str(k) not in rotors:
                 raise _err(f"quantifier.rotors.{k}", "is missing (every fault class needs one)")
             self.quant[k] = QUANTIFIERS[self.qkind](rotors[str(k)], f"quantifier.rotors.{k}.")
+        # the quantifier's x = (μ_ε − ε_k)/μ_ε reads the boom strains alone: with other
+        # channels in the bundle (fusion rows) μ_ε is the mean of the strain channels only
+        strain = [i for i, ch in enumerate(self.channels) if ch.startswith("strain_out_")]
+        self._strain = None if len(strain) == len(self.channels) else np.asarray(strain)
+        names = [self.channels[i] for i in strain]
         self.chan = {}
         for k in self.cs.rotors:
             name = f"strain_out_{k}"
-            if name not in self.channels:
+            if name not in names:
                 raise _err("channels", f"lack {name!r}, the boom of fault class {k}")
-            self.chan[k] = self.channels.index(name)
+            self.chan[k] = names.index(name)
         self.provenance = dict(doc.get("provenance") or {})
         self._doc = dict(doc)
 
@@ -462,7 +467,8 @@ class Composite:
         if k == labels.HEALTHY:
             out[K + 1:] = math.nan
         else:
-            out[K + 1:] = self.quant[k](normalised_strain(m, self.chan[k]))
+            ms = m if self._strain is None else m[self._strain]
+            out[K + 1:] = self.quant[k](normalised_strain(ms, self.chan[k]))
         return out
 
     def to_dict(self) -> dict[str, Any]:

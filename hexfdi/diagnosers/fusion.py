@@ -246,26 +246,29 @@ def fit_row(name: str, train: pd.DataFrame, cfg: Any, ctx: Any, quantifier: Mapp
 def test_streams(cfg: Any, strain_streams: Sequence[Any], fs: float, window_s: float,
                  stride_s: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, dict]]:
     """(t_end, means over ALL_CHANNELS, flags, scenario) per test record, on the windows of
-    ``strain_streams`` (the monitor stage's; their flags kept, the extra channels' sample
-    flags added)."""
+    ``strain_streams`` (the monitor stage's: their strain means and flags kept, the other
+    channels' window means and sample flags added)."""
     from hexfdi.diagnosers.stream import carrier
     from hexfdi.io import read_record
     from hexfdi.monitor.batch import decide_record as batch_decide
 
-    packed = carrier(ALL_CHANNELS, fs, window_s, stride_s)
+    extra = ALL_CHANNELS[len(STRAIN):]  # windowed apart: the sample checks take <= 24 channels
+    packed = carrier(extra, fs, window_s, stride_s)
     out = []
-    for t_s, _, f_s, meta in strain_streams:
+    for t_s, m_s, f_s, meta in strain_streams:
         df, _ = read_record(Path(cfg.paths.sim_dir) / f"{meta['id']}.parquet",
                             columns=["t", *dict.fromkeys(STRAIN + IMU + TIP)])
-        dec, means = batch_decide(None, df["t"].to_numpy(np.float64), record_matrix(df),
-                                  packed=packed, limits=np.empty(0), with_means=True)
+        dec, means = batch_decide(None, df["t"].to_numpy(np.float64),
+                                  record_matrix(df)[:, len(STRAIN):], packed=packed,
+                                  limits=np.empty(0), with_means=True)
         t_e = dec["t"].to_numpy(np.float64)
         if not np.array_equal(t_e, t_s):
             raise RuntimeError(f"fusion windows of {meta['id']!r} do not match the monitor's "
                                f"({t_e.size} vs {t_s.size} windows)")
         f_e = dec["flag"].astype(str).to_numpy()
         flags = np.where(f_s != "", f_s, f_e)
-        out.append((t_e, np.asarray(means, dtype=np.float64), flags, meta))
+        out.append((t_e, np.hstack([np.asarray(m_s, dtype=np.float64),
+                                    np.asarray(means, dtype=np.float64)]), flags, meta))
     return out
 
 

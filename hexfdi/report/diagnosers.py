@@ -405,7 +405,9 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
         docs[m] = doc
         annotated[m] = a
         log.info("%s: %.1f s", m, time.perf_counter() - t0)
-    df = pd.DataFrame(rows)
+    rank = {m: i for i, m in enumerate(row_names())}
+    df = pd.DataFrame(rows).sort_values("method", key=lambda c: c.map(rank), kind="stable")
+    df = df.reset_index(drop=True)  # table order whatever order the rows were computed in
 
     # delay vs false alarms of the sequential rules as their threshold moves
     from hexfdi.diagnosers.base import Composite, document

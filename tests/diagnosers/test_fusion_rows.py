@@ -83,3 +83,21 @@ def test_the_local_row_beats_the_remote_row_on_flights_whose_remote_channels_are
             n += len(s)
         acc[name] = ok / n
     assert acc["local"] > 0.9 and acc["local"] > acc["remote"] + 0.2
+
+
+def test_the_quantifier_of_a_fusion_row_reads_the_strains_alone(rows, test_flights):
+    """μ_ε of x = (μ_ε − ε_k)/μ_ε averages the six boom strains, not the IMU channels too."""
+    from hexfdi.diagnosers.base import normalised_strain
+
+    dec = diagnosers.load(rows["both"])
+    t, X, _ = test_flights[2]  # a rotor-1 fault
+    df = _record(t, X, 400)
+    tt, XX = _set_samples(df, "both")
+    m = XX[-10:].mean(axis=0)
+    dec.reset()
+    out = dec.step(m)
+    K = len(dec.classes)
+    k = int(out[0])
+    assert k != 0
+    expect = dec.quant[k](normalised_strain(m[:6], k - 1))  # strain_out_k is channel k - 1
+    assert np.allclose(out[K + 1:], expect, rtol=0, atol=0)
