@@ -291,13 +291,20 @@ def merge_rows(new: pd.DataFrame, old: pd.DataFrame | None, order: Sequence[str]
                             kind="stable").reset_index(drop=True)
 
 
+# Rows of the paper's method trained on another study's feature table (same training grid
+# plus extra training scenarios), decided on this study's test windows: data, not a method, so
+# a row here rather than a ``model=<name>`` (for the stages it is ``grid=table1_gust_aug``).
+TRAINED_ON = {"paper_gust_aug": "gust-aug"}  # row -> study (conf/grid/table1_gust_aug.yaml)
+
+
 def row_names() -> tuple[str, ...]:
-    """The rows of the table in order: every registered method, then the fusion sets
-    (hexfdi.diagnosers.fusion.ROWS: rows of this report, not methods of the stages)."""
+    """The rows of the table in order: every registered method, the paper's method trained on
+    augmented grids (``TRAINED_ON``), then the fusion sets (hexfdi.diagnosers.fusion.ROWS: rows
+    of this report, not methods of the stages)."""
     from hexfdi import diagnosers as registry
     from hexfdi.diagnosers import fusion
 
-    return (*registry.names(), *fusion.ROWS)
+    return (*registry.names(), *TRAINED_ON, *fusion.ROWS)
 
 
 def _digest(path: Path) -> str:
@@ -361,6 +368,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     stamp = f"{tracking.git_commit()[:7]} features {_digest(Path(paths.features))}"
     rows, curves, docs, annotated = [], {}, {}, {}
     fu: dict[str, Any] = {}  # fusion rows: training windows and test streams, made once
+    stamps: dict[str, str] = {}  # rows trained on another study's table say so
     for m in methods:
         t0 = time.perf_counter()
         if m in fusion.ROWS:
@@ -378,6 +386,21 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
             decisions = decide_all(dec, streams)
             j = [fusion.ALL_CHANNELS.index(c) for c in fusion.set_channels(name)]
             cost = decision_cost(dec, t_probe, fu["probe"][:, j], np.empty(0))
+        elif m in TRAINED_ON:
+            aug = Path(paths.results) / TRAINED_ON[m] / "features" / "train.parquet"
+            if not aug.exists():
+                raise ConfigError(f"row {m}: {str(aug)!r} does not exist (run `snakemake -j2 "
+                                  f"features --config study={TRAINED_ON[m]} "
+                                  "grid=table1_gust_aug` first)")
+            from hexfdi.models.bundle import bundle_to_dict
+            from hexfdi.train import train_models
+
+            doc = bundle_to_dict(train_models(pd.read_parquet(aug), cfg, {
+                **ctx.provenance, "features": str(aug)}).bundle)
+            dec = registry.load(doc)
+            decisions = decide_all(dec, te_streams)
+            cost = decision_cost(dec, t_probe, X_probe, lim)
+            stamps[m] = f"{stamp} trained on {TRAINED_ON[m]} features {_digest(aug)}"
         else:
             mc = registry.method_config(m)
             doc = (json.loads(model_path.read_text()) if m == "paper"
@@ -399,7 +422,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
         row = {"method": m, **row, "us_per_decision": cost,
                "model_bytes": len(text.encode()), "n_params": n_params(doc)}
         row.update(targets(row))
-        row["computed_at"] = stamp
+        row["computed_at"] = stamps.get(m, stamp)
         rows.append(row)
         curves[m] = calibration(a)
         docs[m] = doc
@@ -523,8 +546,10 @@ def readme(df: pd.DataFrame, docs: Mapping[str, Any], sweep: Mapping[str, Any], 
     sets = [c for c in df.columns if c.startswith("cls_")]
     lines = [f"# Diagnosers compared on the `{study}` study", "",
              GENERATED_NOTE.format(n_test=n_test, n_train=n_train, seconds=seconds), ""]
-    if "computed_at" in df.columns and (df["computed_at"].fillna("") != stamp).any():
-        cur = df.loc[df["computed_at"] == stamp, "method"].tolist()
+    now = df["computed_at"].fillna("").str.startswith(stamp) if "computed_at" in df.columns \
+        else None
+    if now is not None and not now.all():
+        cur = df.loc[now, "method"].tolist()
         lines += [f"**Rows of different runs** (`--only`): {', '.join(cur)} computed now "
                   f"(`{stamp}`: commit, sha1 of the feature table); the others are kept from "
                   "an earlier run (`computed_at` in `table.csv`; empty: before the column "
