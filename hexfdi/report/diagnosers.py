@@ -347,7 +347,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     train_ids = idx.loc[idx["phase"] == "train", "id"].tolist()
     window, stride, fs = paper.window_s, float(cfg.features.stride), paper.fs
     need_train = any(getattr(registry.get(m), "needs_streams", False) for m in methods
-                     if m not in fusion.ROWS)
+                     if m in registry.names())
     log.info("windowing %d train and %d test records", len(train_ids) if need_train else 0,
              len(test))
     tr_streams = (window_streams(cfg, train_ids, paper.channels, fs, window, stride)
