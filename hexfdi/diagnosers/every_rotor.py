@@ -48,6 +48,7 @@ import pandas as pd
 log = logging.getLogger("hexfdi.diagnosers.every_rotor")
 MIRROR = ((2, 6), (3, 5))  # left-right mirror pairs (rotor 1 nose, 4 tail)
 FORE_AFT = ((1, 4), (2, 3), (6, 5))  # front-back pairs
+OPPOSITE = ((1, 4), (2, 5), (3, 6))  # diametrically opposite booms (opposite spin directions)
 STUDY7, STUDY4 = "diag3-every-rotor", "default"
 
 
@@ -249,9 +250,10 @@ def readme(df: pd.DataFrame, sets7: pd.DataFrame, sets4: pd.DataFrame, cm: pd.Da
     for k, r in cm.iterrows():
         L.append(f"| rotor {k} | " + " | ".join(_f(r[c]) for c in cls) + f" | {int(r['n'])} |")
     L += ["", "| pair | i decided j % | j decided i % |", "|---|---|---|"]
-    for what, pairs in (("mirror", MIRROR), ("fore-aft", FORE_AFT)):
+    for what, pairs in (("mirror", MIRROR), ("fore-aft", FORE_AFT), ("opposite", OPPOSITE)):
         for p in pair_confusion(cm, pairs):
             L.append(f"| {what} {p['pair']} | {_f(p['i_as_j'])} | {_f(p['j_as_i'])} |")
+    L += ["", summary(cm, cm4, df), ""]
     cls4 = [c for c in cm4.columns if c != "n"]
     ok = np.isfinite(det4)
     L += ["", "## The 4-class model on faults of rotors 3, 4, 5", "",
@@ -269,6 +271,42 @@ def readme(df: pd.DataFrame, sets7: pd.DataFrame, sets4: pd.DataFrame, cm: pd.Da
           f"{det4.size}; delay from onset to the first: mean {_f(mean4, 3)} s, max "
           f"{_f(max4, 1)} s.", ""]
     return "\n".join(L) + "\n"
+
+
+def summary(cm: pd.DataFrame, cm4: pd.DataFrame, df: pd.DataFrame) -> str:
+    """The reading of the confusions, generated from the figures (no number typed in)."""
+    def pooled(pairs: Sequence[tuple[int, int]]) -> float:
+        v = [x for p in pair_confusion(cm, pairs) for x in (p["i_as_j"], p["j_as_i"])]
+        return float(np.mean(v)) if v else math.nan
+
+    right = [float(cm.loc[k, k]) for k in cm.index if k in cm.columns]
+    as_opp = [float(cm4.loc[k, j]) for i, j in OPPOSITE for k in (i,) if k in cm4.index
+              and j in cm4.columns] + [float(cm4.loc[k, i]) for i, j in OPPOSITE for k in (j,)
+                                       if k in cm4.index and i in cm4.columns]
+    t1 = df[(df["method"] == "paper (7 classes)") & (df["test_grid"] == "table1")]
+    t4 = df[df["method"] == "paper (4 classes)"]
+    q7 = float(t1["quantification_pct"].iloc[0]) if len(t1) else math.nan
+    q4 = float(t4["quantification_pct"].iloc[0]) if len(t4) else math.nan
+    q = (f" On Table 1's records the 7-class model quantifies {_f(q7)} % "
+         f"against {_f(q4)} % (4 classes): only correctly "
+         "classified windows are quantified, and the ambiguous ones are the ones it gets wrong, "
+         "so this is a selection effect, not a better quantifier.") if len(t1) and len(t4) else ""
+    return ("**Reading.** The 7-class model decides the true rotor in "
+            f"{_f(min(right))}–{_f(max(right))} % of the post-onset decisions; the rest go "
+            "almost all to the diametrically opposite rotor (1 ↔ 4, 2 ↔ 5, 3 ↔ 6: "
+            f"{_f(pooled(OPPOSITE))} % of a rotor's decisions on average), while the "
+            f"left–right mirror pairs the paper's argument is about are confused in "
+            f"{_f(pooled(MIRROR))} %. So the window-mean strains of a degraded rotor and of "
+            "its opposite rotor look alike to a linear classifier (a plausible cause, not "
+            "measured here: to keep roll and pitch balanced the mixer off-loads the opposite "
+            "rotor as well, and with thrust-only boom loads both booms lose strain). The "
+            "paper's set {1, 2, 6} holds no opposite pair, which is why it classifies at 100 %: "
+            "the 4-class model reads a fault of rotor 3, 4 or 5 as its opposite rotor 6, 1 or 2 "
+            f"({_f(min(as_opp)) if as_opp else '—'}–{_f(max(as_opp)) if as_opp else '—'} % of "
+            "the decisions), so its 'rotor k' means 'rotor k or the rotor opposite k'. The "
+            "symmetry argument thus saves the 4-class problem from an ambiguity the strain means "
+            "cannot resolve, at the cost of not knowing which of two opposite rotors failed."
+            + q)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

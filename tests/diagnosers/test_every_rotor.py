@@ -53,3 +53,18 @@ def test_a_study_name_that_is_not_plain_is_a_one_line_error(capsys):
     assert er.main(["study7=../x"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "study7" in err[0]
+
+
+def test_the_reading_quotes_the_opposite_and_mirror_confusions_from_the_matrix():
+    a = pd.concat([_annotated(1, [0, 0, 0, 0, 1, 4, 1, 4]),
+                   _annotated(4, [0, 0, 0, 0, 4, 4, 4, 1])], ignore_index=True)
+    cm = er.confusion(a, (0, 1, 4))
+    cm4 = pd.DataFrame({0: [0.0], 1: [99.0], "n": [10]}, index=[4])
+    df = pd.DataFrame([{"method": "paper (7 classes)", "test_grid": "table1",
+                        "quantification_pct": 97.0},
+                       {"method": "paper (4 classes)", "test_grid": "table1",
+                        "quantification_pct": 94.0}])
+    text = er.summary(cm, cm4, df)
+    assert "50.00–75.00 %" in text  # true rotor decided: rotor 1 50 %, rotor 4 75 %
+    assert "37.50 %" in text  # opposite pair 1-4: (50 + 25) / 2
+    assert "99.00–99.00 %" in text and "97.00 %" in text
