@@ -70,7 +70,14 @@ def _beta(x: np.ndarray, y: np.ndarray, degree: int, robust: bool) -> np.ndarray
 
 def select_degree(x: np.ndarray, y: np.ndarray, degrees: Sequence[int], robust: bool,
                   rotor: int) -> tuple[int, list[dict[str, Any]]]:
-    """(degree with the smallest held-out-level RMSE, one row per candidate and fold)."""
+    """(degree with the smallest held-out-level RMSE, one row per candidate and fold).
+
+    Fewer than 3 degradation levels (the smoke grid's 2) leave no degree to choose by leaving
+    one level out: the paper's degree 1 is taken unchosen, and its row says so (Table 1's
+    training grid has 3 levels, so it never takes this branch)."""
+    if np.unique(y).size < 3:
+        return 1, [{"rotor": rotor, "degree": 1, "val_rmse": float("nan"),
+                    "note": f"{np.unique(y).size} levels: degree 1 taken, not chosen"}]
     rows = []
     for d in candidate_degrees(y, degrees):
         sq = []

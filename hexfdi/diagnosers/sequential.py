@@ -13,7 +13,9 @@ training scenarios are decided with every candidate of the grid (``params``), an
 with no false alarm on them and the smallest maximum detection delay is chosen (ties: the
 smaller mean delay, then the earlier grid entry); without one, the fewest false alarms. The
 final model keeps the rule and the perceptron fitted on every training window (the train
-stage's model.json).
+stage's model.json). On a grid too small for the perceptron's learn/validation split of the fit
+part (the smoke grid) the rule is scored with the perceptron of every training window instead,
+and the bundle says so (``fit.validation_model = all_training_windows``; Table 1: ``fit_part``).
 """
 
 from __future__ import annotations
@@ -50,8 +52,9 @@ class Sequential:
         self.name, self.kind = name, kind
 
     def select(self, table: Any, params: Mapping[str, Any], ctx: base.FitContext
-               ) -> tuple[dict[str, Any], list[dict[str, Any]], int]:
-        """(chosen rule, every candidate's validation scores, validation streams)."""
+               ) -> tuple[dict[str, Any], list[dict[str, Any]], int, str]:
+        """(chosen rule, every candidate's validation scores, validation streams, the
+        perceptron the rule was scored with: 'fit_part' or 'all_training_windows')."""
         fit_m, val_m = fitting.scenario_split(table, ctx.seed)
         val_ids = set(table.loc[val_m, "scenario_id"].astype(str))
         streams = [s for s in ctx.train_records if str(s[3].get("id")) in val_ids]
@@ -59,7 +62,18 @@ class Sequential:
             raise ValueError(f"{self.name}: no decision streams of the validation scenarios "
                              "(FitContext.train_records)")
         sub = fitting.rebalance(table[fit_m], ctx.seed)
-        b = fitting.paper_style_bundle(sub, ctx.cfg, ctx.provenance)
+        try:
+            b = fitting.paper_style_bundle(sub, ctx.cfg, ctx.provenance)
+            vm = "fit_part"
+        except ValueError as e:
+            if "validation sets" not in str(e):
+                raise
+            # a grid too small for the perceptron's own learn/validation split of the fit part
+            # (the smoke grid: 2 balanced windows per class): the rule is scored with the
+            # perceptron of every training window, so the held-out streams were in its fit
+            # (stated in the bundle's fit.validation_model; Table 1 never takes this branch)
+            b = ctx.paper_bundle(table)
+            vm = "all_training_windows"
         clf, quant = fitting.linear_from_bundle(b), fitting.poly_from_bundle(b)
         sel = []
         for rule in _grid(self.kind, params):
@@ -68,15 +82,16 @@ class Sequential:
             sel.append({**rule, **s})
         best = min(range(len(sel)), key=lambda i: (_key(sel[i]), i))
         chosen = {k: sel[best][k] for k in _grid(self.kind, params)[0]}
-        return chosen, sel, len(streams)
+        return chosen, sel, len(streams), vm
 
     def fit(self, table: Any, params: Mapping[str, Any], ctx: base.FitContext) -> dict[str, Any]:
-        rule, sel, n = self.select(table, params, ctx)
+        rule, sel, n, vm = self.select(table, params, ctx)
         paper = ctx.paper_bundle(table)
         return base.document(self.name, ctx, fitting.linear_from_bundle(paper),
                              fitting.poly_from_bundle(paper), rule,
                              extra={"selection": sel, "chosen": rule,
-                                    "n_validation_streams": n})
+                                    "n_validation_streams": n,
+                                    "validation_model": vm})
 
 
 METHODS = {"kofn": Sequential("kofn", "k_of_n"), "cusum": Sequential("cusum", "cusum")}

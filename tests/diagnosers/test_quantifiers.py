@@ -80,3 +80,10 @@ def test_huber_level_is_chosen_by_the_coverage_of_held_out_levels():
     # extrapolating folds (0.1 from 0.5, 0.9; 0.9 from 0.1, 0.5) are scored too: pessimistic
     by_hand = q.held_out_coverage(x, y, 1, 0.05)
     assert by_hand == pytest.approx(cov[0.05]) and 0.0 < by_hand < 0.95
+
+
+def test_two_degradation_levels_take_the_papers_degree_unchosen_and_say_so():
+    x = np.repeat([0.3, 0.8], 10) + np.linspace(0, 0.01, 20)
+    y = np.repeat([0.3, 0.8], 10)
+    deg, rows = q.select_degree(x, y, (1, 2, 3), False, 2)
+    assert deg == 1 and len(rows) == 1 and "not chosen" in rows[0]["note"]
