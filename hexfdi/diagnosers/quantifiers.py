@@ -76,7 +76,7 @@ def select_degree(x: np.ndarray, y: np.ndarray, degrees: Sequence[int], robust: 
     one level out: the paper's degree 1 is taken unchosen, and its row says so (Table 1's
     training grid has 3 levels, so it never takes this branch)."""
     if np.unique(y).size < 3:
-        return 1, [{"rotor": rotor, "degree": 1, "val_rmse": float("nan"),
+        return 1, [{"rotor": rotor, "degree": 1, "val_rmse": None,
                     "note": f"{np.unique(y).size} levels: degree 1 taken, not chosen"}]
     rows = []
     for d in candidate_degrees(y, degrees):

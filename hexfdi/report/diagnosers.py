@@ -589,7 +589,9 @@ def readme(df: pd.DataFrame, docs: Mapping[str, Any], sweep: Mapping[str, Any], 
         if sel and m in ("quad", "huber"):
             picks = [s for s in sel if "degree" in s]
             lines.append(f"- `{m}`: held-out-degradation-level RMSE by degree " + "; ".join(
-                f"r{s['rotor']} d{s['degree']}: {100 * s['val_rmse']:.2f} %" for s in picks))
+                f"r{s['rotor']} d{s['degree']}: " + (f"{100 * s['val_rmse']:.2f} %" if
+                                                     s.get("val_rmse") is not None
+                                                     else "not chosen") for s in picks))
             cov = [s for s in sel if "level" in s]
             if cov:
                 lines.append(f"- `{m}`: held-out-level coverage by level a " + "; ".join(
