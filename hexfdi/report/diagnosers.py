@@ -550,11 +550,15 @@ def readme(df: pd.DataFrame, docs: Mapping[str, Any], sweep: Mapping[str, Any], 
         else None
     if now is not None and not now.all():
         cur = df.loc[now, "method"].tolist()
+        feats = {str(v).split(" trained on ")[0].partition(" features ")[2]
+                 for v in df["computed_at"].fillna("")}
+        same = (f"all on the feature table `{feats.pop()}`, so on the same records"
+                if len(feats) == 1 and "" not in feats else
+                "possibly on other records: compare rows only within one feature table")
         lines += [f"**Rows of different runs** (`--only`): {', '.join(cur)} computed now "
                   f"(`{stamp}`: commit, sha1 of the feature table); the others are kept from "
                   "an earlier run (`computed_at` in `table.csv`; empty: before the column "
-                  "existed) and may be on other records: compare rows only within one stamp.",
-                  ""]
+                  f"existed), {same}.", ""]
     lines += [
              "## Key figures (test grid)", "",
              "| " + " | ".join(key) + " |", "|" + "---|" * len(key)]

@@ -83,3 +83,20 @@ def test_only_replaces_the_rerun_rows_and_keeps_the_others_in_registry_order():
                                 meets_quantification=False, meets_detection=True),
                      {}, {}, "default", 1.0, 3, 2, "abc features 1")
     assert "Rows of different runs" in text and "paper, quad computed now" in text
+    assert "compare rows only within one feature table" in text  # kofn's stamp is empty
+
+
+def test_rows_of_two_commits_on_one_feature_table_are_said_to_share_the_records():
+    df = pd.DataFrame({"method": ["paper", "paper_gust_aug"],
+                       "computed_at": ["aaa features f1",
+                                       "bbb features f1 trained on gust-aug features f2"]})
+    text = rd.readme(df.assign(quantification_pct=1.0, quant_held_pct=1.0, false_alarm_pct=0.0,
+                               false_alarms_per_hour=0.0, err_mean=1.0, err_std=0.0,
+                               det_mean=0.1, det_max=0.2, n_undetected=0, ci_mean=1.0,
+                               ci_max=1.0, ece_pct=0.1, us_per_decision=1.0, model_bytes=1,
+                               **{"cls_rotor1/modeled": 99.0, "cls_gust5/unmodeled": 99.0},
+                               meets_classification=False, meets_gusts=False,
+                               meets_quantification=False, meets_detection=True),
+                     {}, {}, "default", 1.0, 3, 2, "bbb features f1")
+    assert "paper_gust_aug computed now" in text
+    assert "all on the feature table `f1`, so on the same records" in text
