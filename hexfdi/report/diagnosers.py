@@ -296,6 +296,22 @@ def merge_rows(new: pd.DataFrame, old: pd.DataFrame | None, order: Sequence[str]
                             kind="stable").reset_index(drop=True)
 
 
+# Rows of the paper's method trained on another study's feature table (same training grid
+# plus extra training scenarios), decided on this study's test windows: data, not a method, so
+# a row here rather than a ``model=<name>`` (for the stages it is ``grid=table1_gust_aug``).
+TRAINED_ON = {"paper_gust_aug": "gust-aug"}  # row -> study (conf/grid/table1_gust_aug.yaml)
+
+
+def row_names() -> tuple[str, ...]:
+    """The rows of the table in order: every registered method, the paper's method trained on
+    augmented grids (``TRAINED_ON``), then the fusion sets (hexfdi.diagnosers.fusion.ROWS: rows
+    of this report, not methods of the stages)."""
+    from hexfdi import diagnosers as registry
+    from hexfdi.diagnosers import fusion
+
+    return (*registry.names(), *TRAINED_ON, *fusion.ROWS)
+
+
 def _digest(path: Path) -> str:
     import hashlib
 
@@ -306,6 +322,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     from hexfdi import diagnosers as registry
     from hexfdi import labels, tracking
     from hexfdi.config import ConfigError
+    from hexfdi.diagnosers import fusion
     from hexfdi.diagnosers.base import FitContext
     from hexfdi.diagnosers.fitting import linear_from_bundle, poly_from_bundle
     from hexfdi.io import read_record
@@ -314,7 +331,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     from hexfdi.stages.report import load_study
 
     t_start = time.perf_counter()
-    methods = list(methods or registry.names())
+    methods = list(methods or row_names())
     paths = cfg.paths
     study = str(cfg.study)
     name = "diagnosers" if study == "default" else f"diagnosers-{study}"
@@ -334,7 +351,8 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     test = idx[idx["phase"] == "test"]
     train_ids = idx.loc[idx["phase"] == "train", "id"].tolist()
     window, stride, fs = paper.window_s, float(cfg.features.stride), paper.fs
-    need_train = any(getattr(registry.get(m), "needs_streams", False) for m in methods)
+    need_train = any(getattr(registry.get(m), "needs_streams", False) for m in methods
+                     if m in registry.names())
     log.info("windowing %d train and %d test records", len(train_ids) if need_train else 0,
              len(test))
     tr_streams = (window_streams(cfg, train_ids, paper.channels, fs, window, stride)
@@ -354,13 +372,47 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
                      provenance={"study": study, "git_commit": tracking.git_commit()})
     stamp = f"{tracking.git_commit()[:7]} features {_digest(Path(paths.features))}"
     rows, curves, docs, annotated = [], {}, {}, {}
+    fu: dict[str, Any] = {}  # fusion rows: training windows and test streams, made once
+    stamps: dict[str, str] = {}  # rows trained on another study's table say so
     for m in methods:
         t0 = time.perf_counter()
-        mc = registry.method_config(m)
-        doc = (json.loads(model_path.read_text()) if m == "paper"
-               else registry.get(m).fit(table, mc["params"], ctx))
-        dec = registry.load(doc)
-        decisions = decide_all(dec, te_streams)
+        if m in fusion.ROWS:
+            if not fu:
+                fu["train"] = fusion.train_windows(cfg, train_ids)
+                fu["test"] = fusion.test_streams(cfg, te_streams, fs, window, stride)
+                rec_all, _ = read_record(Path(paths.sim_dir) / f"{probe['id']}.parquet",
+                                         columns=["t", *dict.fromkeys(
+                                             fusion.STRAIN + fusion.IMU + fusion.TIP)])
+                fu["probe"] = fusion.record_matrix(rec_all)
+            name = fusion.ROWS[m]
+            doc = fusion.fit_row(name, fu["train"], cfg, ctx, poly_from_bundle(paper))
+            dec = registry.load(doc)
+            streams = fusion.select(fu["test"], name)
+            decisions = decide_all(dec, streams)
+            j = [fusion.ALL_CHANNELS.index(c) for c in fusion.set_channels(name)]
+            cost = decision_cost(dec, t_probe, fu["probe"][:, j], np.empty(0))
+        elif m in TRAINED_ON:
+            aug = Path(paths.results) / TRAINED_ON[m] / "features" / "train.parquet"
+            if not aug.exists():
+                raise ConfigError(f"row {m}: {str(aug)!r} does not exist (run `snakemake -j2 "
+                                  f"features --config study={TRAINED_ON[m]} "
+                                  "grid=table1_gust_aug` first)")
+            from hexfdi.models.bundle import bundle_to_dict
+            from hexfdi.train import train_models
+
+            doc = bundle_to_dict(train_models(pd.read_parquet(aug), cfg, {
+                **ctx.provenance, "features": str(aug)}).bundle)
+            dec = registry.load(doc)
+            decisions = decide_all(dec, te_streams)
+            cost = decision_cost(dec, t_probe, X_probe, lim)
+            stamps[m] = f"{stamp} trained on {TRAINED_ON[m]} features {_digest(aug)}"
+        else:
+            mc = registry.method_config(m)
+            doc = (json.loads(model_path.read_text()) if m == "paper"
+                   else registry.get(m).fit(table, mc["params"], ctx))
+            dec = registry.load(doc)
+            decisions = decide_all(dec, te_streams)
+            cost = decision_cost(dec, t_probe, X_probe, lim)
         if m == "paper":
             same, n = _check_paper(decisions, te_streams, Path(paths.monitor_dir))
             log.info("paper: %d of %d test records decided bit for bit as the monitor stage",
@@ -372,16 +424,18 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
         res_dir.mkdir(parents=True, exist_ok=True)
         write_json_atomic(res_dir / f"{m}.json", doc)
         text = json.dumps(doc, allow_nan=False)
-        row = {"method": m, **row, "us_per_decision": decision_cost(dec, t_probe, X_probe, lim),
+        row = {"method": m, **row, "us_per_decision": cost,
                "model_bytes": len(text.encode()), "n_params": n_params(doc)}
         row.update(targets(row))
-        row["computed_at"] = stamp
+        row["computed_at"] = stamps.get(m, stamp)
         rows.append(row)
         curves[m] = calibration(a)
         docs[m] = doc
         annotated[m] = a
         log.info("%s: %.1f s", m, time.perf_counter() - t0)
-    df = pd.DataFrame(rows)
+    rank = {m: i for i, m in enumerate(row_names())}
+    df = pd.DataFrame(rows).sort_values("method", key=lambda c: c.map(rank), kind="stable")
+    df = df.reset_index(drop=True)  # table order whatever order the rows were computed in
 
     # delay vs false alarms of the sequential rules as their threshold moves
     from hexfdi.diagnosers.base import Composite, document
@@ -411,7 +465,7 @@ def run(cfg: Any, methods: Sequence[str] | None = None, only: bool = False) -> i
     out.mkdir(parents=True, exist_ok=True)
     if only:  # the other methods' rows, bundles and sweep of the earlier run, as they were
         old = pd.read_csv(out / "table.csv") if (out / "table.csv").exists() else None
-        df = merge_rows(df, old, registry.names())
+        df = merge_rows(df, old, row_names())
         for m in df["method"]:
             b = out / "bundles" / f"{m}.json"
             if m not in docs and b.exists():
@@ -497,13 +551,19 @@ def readme(df: pd.DataFrame, docs: Mapping[str, Any], sweep: Mapping[str, Any], 
     sets = [c for c in df.columns if c.startswith("cls_")]
     lines = [f"# Diagnosers compared on the `{study}` study", "",
              GENERATED_NOTE.format(n_test=n_test, n_train=n_train, seconds=seconds), ""]
-    if "computed_at" in df.columns and (df["computed_at"].fillna("") != stamp).any():
-        cur = df.loc[df["computed_at"] == stamp, "method"].tolist()
+    now = df["computed_at"].fillna("").str.startswith(stamp) if "computed_at" in df.columns \
+        else None
+    if now is not None and not now.all():
+        cur = df.loc[now, "method"].tolist()
+        feats = {str(v).split(" trained on ")[0].partition(" features ")[2]
+                 for v in df["computed_at"].fillna("")}
+        same = (f"all on the feature table `{feats.pop()}`, so on the same records"
+                if len(feats) == 1 and "" not in feats else
+                "possibly on other records: compare rows only within one feature table")
         lines += [f"**Rows of different runs** (`--only`): {', '.join(cur)} computed now "
                   f"(`{stamp}`: commit, sha1 of the feature table); the others are kept from "
                   "an earlier run (`computed_at` in `table.csv`; empty: before the column "
-                  "existed) and may be on other records: compare rows only within one stamp.",
-                  ""]
+                  f"existed), {same}.", ""]
     lines += [
              "## Key figures (test grid)", "",
              "| " + " | ".join(key) + " |", "|" + "---|" * len(key)]
@@ -538,7 +598,9 @@ def readme(df: pd.DataFrame, docs: Mapping[str, Any], sweep: Mapping[str, Any], 
         if sel and m in ("quad", "huber"):
             picks = [s for s in sel if "degree" in s]
             lines.append(f"- `{m}`: held-out-degradation-level RMSE by degree " + "; ".join(
-                f"r{s['rotor']} d{s['degree']}: {100 * s['val_rmse']:.2f} %" for s in picks))
+                f"r{s['rotor']} d{s['degree']}: " + (f"{100 * s['val_rmse']:.2f} %" if
+                                                     s.get("val_rmse") is not None
+                                                     else "not chosen") for s in picks))
             cov = [s for s in sel if "level" in s]
             if cov:
                 lines.append(f"- `{m}`: held-out-level coverage by level a " + "; ".join(
@@ -577,17 +639,22 @@ LEFT_OUT = """## How to use, and what is left out
   `snakemake all --config 'overrides=[model=kofn]' study=<s>` gives that method's Table 4.
   An unknown name is one line, exit 2. This report fits every method itself on the default
   study's table (same code: `hexfdi.train.fit_diagnoser` is the stage's).
-- **Local + remote fusion, measured apart** (`python -m hexfdi.diagnosers.fusion`,
-  `fusion.md`/`fusion.csv`): the paper's perceptron on strains (local), IMU (remote), both, and
-  boom-tip accelerations, window classification per health kind. They are not yet rows of
-  this table: the monitor's input contract and plausibility checks
-  (`hexfdi/monitor/contract.py`, `plausibility.py`) are strain-only (an accelerometer's
-  −9.8 m/s² is an out-of-range strain to them), so a stage-selectable fusion diagnoser needs
-  per-channel-kind checks first.
-- **Left out: the 7-class problem** (rotors 3–5 simulated in an extra grid with Table 1's
-  levels) and **training-set augmentation** with extra gust scenarios: both need new
-  simulations, and this session had no CPU for them. The class set supports it
-  (`hexfdi.labels.every_rotor`, `model.regression.rotors=[1,2,3,4,5,6]`), not run.
+- **Local + remote fusion as rows** (`fusion_local`, `fusion_remote`, `fusion_both`,
+  `fusion_tip`; `hexfdi/diagnosers/fusion.py`): the paper's perceptron fitted on each feature
+  set (strains; IMU accelerations, rates and attitude; both; boom-tip accelerations, window
+  means and standard deviations), the argmax rule and the paper's strain quantifier, decided on
+  the same windows and scored by the same code as every row. They are rows of this report, not
+  `model=<name>` methods of the stages: the train stage's feature table holds strain means only
+  (`features.channels`) and the monitor's plausibility limits are one strain vector applied to
+  every channel (an accelerometer's -9.8 m/s² is an out-of-range strain to them), so a
+  stage-selectable fusion method needs per-channel-kind limits first. Their non-strain channels
+  get the sample checks only (NaN, gap, dead channel), and a window the strain path withholds
+  is withheld for them too. `python -m hexfdi.diagnosers.fusion` keeps the older
+  per-window figure (`fusion.md`).
+- **Every rotor a class** and **gust augmentation**: `every_rotor.md`
+  (`python -m hexfdi.diagnosers.every_rotor`, the 7-class study on
+  `grid=table1_every_rotor`) and the `paper_gust_aug` row (the paper's method trained on
+  `grid=table1_gust_aug`, decided on the same test records), README sections below the table.
 - **Hyper-parameters** are chosen on a 25 % split of the *training* scenarios by health kind
   (`hexfdi/diagnosers/fitting.py`); the test grid is used for the table and the threshold
   sweep of the sequential rules only (the sweep is a characteristic, its operating point is the
@@ -618,7 +685,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from hexfdi import diagnosers as registry
 
         for m in methods or ():
-            registry.get(m)  # an unknown name: one line, exit 2, before any work
+            if m not in row_names():  # an unknown name: one line, exit 2, before any work
+                registry.get(m)
         cfg = compose(["grid=table1", *args] if not any(a.startswith("grid=") for a in args)
                       else args)
         return run(cfg, methods, only)
