@@ -440,8 +440,8 @@ class Tracker:
                           classes: Sequence[int], input_example: Any,
                           registered_model_name: str | None = None,
                           alias: str | None = None) -> str | None:
-        """Log the whole monitor (classifier + regressions + intervals: the model.json bundle)
-        as one pyfunc model named ``monitor``; its model URI.
+        """Log the whole monitor (classifier + regressions + intervals: the model.json bundle,
+        the paper's or another diagnoser's) as one pyfunc model named ``monitor``; its model URI.
 
         Input: a DataFrame of window means, one column per strain channel (``channels``, in
         strain). Output: ``label`` (class: 0 healthy, k rotor k), ``p_healthy``/``p_rotor<k>``,
@@ -490,14 +490,29 @@ def _monitor_model() -> Any:
     mlflow = mlflow_module()
 
     class HexfdiMonitor(mlflow.pyfunc.PythonModel):
-        """Window means -> class, probabilities, d̂ and its interval (hexfdi.monitor.batch)."""
+        """Window means -> class, probabilities, d̂ and its interval: the paper's bundle through
+        the monitor's kernel (hexfdi.monitor.batch), any other diagnoser's bundle
+        (hexfdi.diagnosers, format hexfdi.diagnoser/1) through its per-window step. The rows
+        of one call are consecutive windows of one flight: a sequential rule (k-of-n, CUSUM)
+        carries its state from row to row and starts afresh at each call."""
 
         def load_context(self, context: Any) -> None:
+            import json
+
+            from hexfdi import diagnosers
+            from hexfdi.diagnosers.base import FORMAT
             from hexfdi.models.bundle import read_bundle
             from hexfdi.monitor.batch import pack_bundle
 
-            self.bundle = read_bundle(context.artifacts["bundle"])
-            self.packed = pack_bundle(self.bundle)
+            path = context.artifacts["bundle"]
+            with open(path, encoding="utf-8") as fh:
+                doc = json.load(fh)
+            self.decider = diagnosers.load(doc) if doc.get("format") == FORMAT else None
+            if self.decider is None:
+                self.bundle = read_bundle(path)
+                self.packed = pack_bundle(self.bundle)
+            self.channels = list(self.decider.channels if self.decider else self.bundle.channels)
+            self.classes = list(self.decider.classes if self.decider else self.bundle.classes)
 
         # no type hints: MLflow would read them as a (list-typed) schema instead of ours
         def predict(self, context, model_input, params=None):
@@ -507,11 +522,17 @@ def _monitor_model() -> Any:
             from hexfdi.monitor.batch import decide_means, prob_columns
 
             df = pd.DataFrame(model_input)
-            means = df[list(self.bundle.channels)].to_numpy(dtype=np.float64)
-            out = decide_means(self.packed, means)
-            K = len(self.bundle.classes)
+            means = df[self.channels].to_numpy(dtype=np.float64)
+            K = len(self.classes)
+            if self.decider is None:
+                out = decide_means(self.packed, means)
+            else:
+                self.decider.reset()
+                out = np.empty((means.shape[0], K + 4))
+                for i, m in enumerate(means):
+                    out[i] = self.decider.step(m)
             cols = {"label": out[:, 0].astype(np.int64)}
-            for i, c in enumerate(prob_columns(self.bundle.classes)):
+            for i, c in enumerate(prob_columns(self.classes)):
                 cols[c] = out[:, 1 + i]
             cols.update(d_hat=out[:, K + 1], d_low=out[:, K + 2], d_high=out[:, K + 3])
             return pd.DataFrame(cols)

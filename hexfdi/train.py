@@ -29,9 +29,9 @@ formed as the monitor forms them) and ``model.json`` is its bundle (format
 ``hexfdi.diagnoser/1``), which ``hexfdi monitor`` decides with. ``perceptron.pt``, the
 figures and ``metrics.json`` are the paper's models of the same table, plus
 ``metrics.json["diagnoser"]`` (method, params, the fit's own record). The MLflow run logs
-model.json as an artifact; the pyfunc ``monitor`` model is registered for ``model=paper`` only
-(its wrapper evaluates the paper's bundle). ``model=paper`` is the code path of before, so its
-model.json does not move.
+model.json as an artifact and registers the pyfunc ``monitor`` model for every method (its
+wrapper evaluates the paper's bundle with the monitor's kernel and any other bundle with its
+per-window step). ``model=paper`` is the code path of before, so its model.json does not move.
 """
 
 from __future__ import annotations

@@ -30,8 +30,9 @@ key-value metadata ``hexfdi.scenario`` (the record's scenario), ``hexfdi.units``
 MAX_PLOT_ROWS decisions drawn, every k-th beyond: memory bounded whatever the log's length).
 
 Model (``monitor.model``): the paper's bundle (format hexfdi.monitor/1: a path or an MLflow
-reference, hexfdi.stages.bundles.load_bundle), or a local ``model.json`` of another diagnoser
-(format hexfdi.diagnoser/1, written by ``hexfdi train model=<name>``): its windows are formed
+reference, hexfdi.stages.bundles.load_bundle), or the ``model.json`` of another diagnoser, a
+path or an MLflow reference too (format hexfdi.diagnoser/1, written by ``hexfdi train
+model=<name>``): its windows are formed
 and checked exactly as the paper's (one-class carrier, hexfdi.diagnosers.stream) and each
 unflagged window is decided by the diagnoser, batch and stdin streaming alike.
 
@@ -374,8 +375,10 @@ def load_model(source: str, cfg: Any) -> tuple[Any, Any]:
 
     doc = _diagnoser_document(Path(str(source))) if str(source) else None
     if doc is None:
-        bundle = load_bundle(str(source), cfg)
-        return bundle, pack_bundle(bundle)
+        bundle = load_bundle(str(source), cfg)  # a file, or from MLflow (runs:/, models:/)
+        if not isinstance(bundle, dict):
+            return bundle, pack_bundle(bundle)
+        doc = bundle  # another diagnoser's bundle, read from MLflow
     from hexfdi import diagnosers
     from hexfdi.diagnosers.stream import carrier
 

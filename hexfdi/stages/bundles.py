@@ -1,6 +1,8 @@
 """Where a stage loads the trained monitor bundle from: a file, an MLflow run or a registered model.
 
-    load_bundle(source, cfg=None) -> Bundle
+    load_bundle(source, cfg=None) -> Bundle | dict
+        the paper's Bundle, or another diagnoser's bundle document (format
+        hexfdi.diagnoser/1, for hexfdi.diagnosers.load);
         source: a model.json path, a folder holding model.json, ``runs:/<run id>[/<artifact>]``,
         a bare MLflow run id (32 hex digits) or ``models:/<name>/<version or alias>``; MLflow
         sources are resolved through hexfdi.tracking with ``cfg`` (default: the composed config)
@@ -12,6 +14,7 @@ it); the bundle itself and its evaluation are hexfdi.models.bundle and hexfdi.mo
 
 from __future__ import annotations
 
+import json
 import os
 import posixpath
 import re
@@ -21,15 +24,27 @@ from typing import Any
 
 from hexfdi import tracking
 from hexfdi.config import ConfigError, compose
+from hexfdi.diagnosers.base import FORMAT as DIAGNOSER_FORMAT
 from hexfdi.models.bundle import read_bundle
 
 MODEL_ARTIFACT = "model/model.json"  # where the train stage logs the bundle in its run
 _RUN_ID = re.compile(r"[0-9a-f]{32}\Z")
 
 
+def _diagnoser_document(path: Path) -> dict[str, Any] | None:
+    """The decoded document when ``path`` holds another diagnoser's bundle (format
+    hexfdi.diagnoser/1; hexfdi.diagnosers.load decides with it), else None."""
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return doc if isinstance(doc, dict) and doc.get("format") == DIAGNOSER_FORMAT else None
+
+
 def _read(path: Path) -> Any:
-    """A JSON bundle (a ``.json`` file or a folder holding ``model.json``); anything else, or a
-    file that is not a valid bundle, is one ConfigError line."""
+    """A JSON bundle (a ``.json`` file or a folder holding ``model.json``): the paper's Bundle,
+    or the document of another diagnoser's bundle; anything else, or a file that is not a
+    valid bundle, is one ConfigError line."""
     if path.is_dir():
         path = path / "model.json"
     if not path.exists():
@@ -38,6 +53,9 @@ def _read(path: Path) -> Any:
     if path.suffix.lower() != ".json":
         raise ConfigError(f"monitor.model = {str(path)!r} is not a JSON bundle (model.json) or "
                           "an MLflow model (runs:/<id>, a run id, models:/<name>/<version>)")
+    doc = _diagnoser_document(path)
+    if doc is not None:
+        return doc
     try:
         return read_bundle(path)
     except (ValueError, KeyError, TypeError, IndexError, AttributeError, UnicodeDecodeError,

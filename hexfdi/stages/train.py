@@ -96,24 +96,24 @@ def run(cfg: Any) -> int:
                 "note": "perceptron, regression: the paper's models of the same table "
                         "(perceptron.pt, figures); model.json is the diagnoser's bundle"}
         files = write_outputs(out, cfg.paths.model_dir, doc)
-        if tr.enabled and doc is not None:
-            _log(tr, out)
-            tr.log_params({"diagnoser.method": doc["method"], **{
-                f"diagnoser.chosen.{k}": v for k, v in
-                ((doc.get("fit") or {}).get("chosen") or {}).items()}})
-            tr.log_dataset(table, path, f"features-{cfg.study}", targets="label")
-            tr.log_artifacts(files, "model")
-        elif tr.enabled:
+        if tr.enabled:
             _log(tr, out)
             tr.log_dataset(table, path, f"features-{cfg.study}", targets="label")
             # several rows, or torch.export specialises the batch dimension to the example's
             example = out.bundle.mean + np.outer(np.arange(-2.0, 3.0), out.bundle.scale)
-            tr.log_torch_model(pmod.ProbabilityModule(out.result), "perceptron", example)
+            if doc is None:
+                tr.log_torch_model(pmod.ProbabilityModule(out.result), "perceptron", example)
+            else:
+                tr.log_params({"diagnoser.method": doc["method"], **{
+                    f"diagnoser.chosen.{k}": v for k, v in
+                    ((doc.get("fit") or {}).get("chosen") or {}).items()}})
             tr.log_artifacts(files, "model")
-            # the whole monitor, registered: models:/hexfdi-<study>/latest (or @champion)
+            # the whole monitor (model.json: the paper's bundle or the diagnoser's), registered:
+            # models:/hexfdi-<study>/latest (or @champion)
+            chans = list(doc["channels"]) if doc else list(out.bundle.channels)
             tr.log_monitor_model(
-                files[0], out.bundle.channels, out.bundle.classes,
-                pd.DataFrame(example, columns=list(out.bundle.channels)),
+                files[0], chans, list(doc["classes"]) if doc else out.bundle.classes,
+                pd.DataFrame(example, columns=chans),
                 registered_model_name=tracking.experiment_name(cfg),
                 alias=(tracking.CHAMPION_ALIAS if str(cfg.study) == tracking.CHAMPION_STUDY
                        else None))
