@@ -28,8 +28,12 @@ Bundle document of the other methods (``format`` = hexfdi.diagnoser/1)::
      "classifier": {"kind": "linear" | "mlp", "features": "raw" | "normalised", ...,
                     "inputs": [names]  (optional: a subset of the channels or std_<c>)},
      "rule": {"kind": "argmax" | "k_of_n" | "cusum", ...},
-     "quantifier": {"kind": "poly" | "poly_hetero", "rotors": {"<k>": {...}}},
+     "quantifier": {"kind": "poly" | "poly_hetero" | "poly_allocation", "rotors": {"<k>": {...}}},
      "provenance": {...}}
+
+Size (≈520 lines, one concern, kept whole): the bundle format's every part — each classifier,
+rule and quantifier kind, their validation and the composite that chains them — is read by one
+``load``; split, a new kind would touch the format in several files.
 """
 
 from __future__ import annotations
