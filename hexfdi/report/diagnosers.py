@@ -25,6 +25,8 @@ t − window ≥ onset + detection time: the paper's "accurately quantified with
 ``err_mean``/``err_std`` (|d̂ − d| % deg.), ``det_mean``/``det_max`` (s), ``n_undetected``,
 ``ci_mean``/``ci_max`` (% deg.) — all from hexfdi.monitor.metrics via hexfdi.report.table4;
 ``ece_pct`` (expected calibration error of the decided class's probability, 15 equal bins);
+``p95_right_pct``, ``p_wrong_mean_pct``, ``n_wrong`` (the paper's reading of its
+probabilities, :func:`confidence_claim`);
 ``us_per_decision`` (streaming, hexfdi.diagnosers.stream.DiagnoserMonitor on one test record,
 wall time per decision, best of 3, on this shared machine); ``model_bytes`` (bundle JSON),
 ``n_params``; ``meets_*`` (the paper's targets, README).
@@ -104,10 +106,9 @@ def held_back_quantification(a: pd.DataFrame, window: float) -> float:
     return float(100.0 * sel["in_interval"].mean()) if len(sel) else math.nan
 
 
-def calibration(a: pd.DataFrame, bins: int = ECE_BINS
-                ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-    """(ECE %, bin confidence, bin accuracy, bin count) of the decided class's probability over
-    the scored decisions: ECE = Σ_b n_b/N · |acc_b − conf_b| (equal-width bins on [0, 1])."""
+def decided_confidence(a: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """(probability of the decided class, whether the decision is right) of every scored
+    decision."""
     from hexfdi.labels import prob_column
 
     s = a[~a["withheld"].astype(bool)]
@@ -118,7 +119,26 @@ def calibration(a: pd.DataFrame, bins: int = ECE_BINS
         m = lab == k
         conf[m] = s[col].to_numpy(np.float64)[m]
     ok = np.isfinite(conf)
-    conf, corr = conf[ok], (lab == s["true_label"].to_numpy(np.int64))[ok]
+    return conf[ok], (lab == s["true_label"].to_numpy(np.int64))[ok]
+
+
+def confidence_claim(a: pd.DataFrame) -> dict[str, float]:
+    """The paper's reading of its probabilities (§IV: about 50 % where classes are confused,
+    above 95 % otherwise), measured: ``p95_right_pct`` (% of right decisions whose class
+    probability exceeds 95 %), ``p_wrong_mean_pct`` (mean class probability of the wrong
+    decisions, %; NaN without any) and ``n_wrong``."""
+    conf, corr = decided_confidence(a)
+    right, wrong = conf[corr], conf[~corr]
+    return {"p95_right_pct": float(100.0 * np.mean(right > 0.95)) if right.size else math.nan,
+            "p_wrong_mean_pct": float(100.0 * wrong.mean()) if wrong.size else math.nan,
+            "n_wrong": int(wrong.size)}
+
+
+def calibration(a: pd.DataFrame, bins: int = ECE_BINS
+                ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """(ECE %, bin confidence, bin accuracy, bin count) of the decided class's probability over
+    the scored decisions: ECE = Σ_b n_b/N · |acc_b − conf_b| (equal-width bins on [0, 1])."""
+    conf, corr = decided_confidence(a)
     idx = np.minimum((conf * bins).astype(int), bins - 1)
     n = np.bincount(idx, minlength=bins)
     with np.errstate(invalid="ignore"):
@@ -198,6 +218,7 @@ def score_method(decisions: Sequence[pd.DataFrame], streams: Sequence[Any], set_
         "ci_mean": float(ov["ci_mean"]), "ci_max": float(ov["ci_max"]),
     })
     row["ece_pct"] = calibration(a)[0]
+    row.update(confidence_claim(a))
     return row, a
 
 
@@ -618,7 +639,20 @@ def readme(df: pd.DataFrame, docs: Mapping[str, Any], sweep: Mapping[str, Any], 
                 lines.append(f"| {m} | {th} | {p['false_alarms_per_hour']:.1f} | "
                              f"{p['false_alarm_pct']:.2f} | {_fmt(p['det_mean'], 3)} | "
                              f"{_fmt(p['det_max'], 1)} | {p['n_undetected']} |")
+    claim = [c for c in ("ece_pct", "p95_right_pct", "p_wrong_mean_pct", "n_wrong")
+             if c in df.columns]
     lines += ["", "## Calibration", "", "![reliability](figures/reliability.png)", "",
+              "The paper reads its probabilities as about 50 % where classes are confused and "
+              "above 95 % otherwise. Measured per row: the share of right decisions whose class "
+              "probability exceeds 95 % (`p95_right_pct`) and the mean class probability of the "
+              "wrong ones (`p_wrong_mean_pct`, over `n_wrong` decisions); empty: a row kept "
+              "from a run before these columns.", "",
+              "| method | " + " | ".join(claim) + " |", "|---" * (len(claim) + 1) + "|"]
+    for _, r in df.iterrows():
+        cells = [("" if pd.isna(r.get(c)) else (f"{int(r[c])}" if c == "n_wrong"
+                                                else f"{float(r[c]):.2f}")) for c in claim]
+        lines.append(f"| {r['method']} | " + " | ".join(cells) + " |")
+    lines += ["",
               "Files: `table.csv` (every column, hexfdi/report/diagnosers.py docstring), "
               "`sweep.csv`, `figures/`.", "", LEFT_OUT, ""]
     return "\n".join(lines) + "\n"

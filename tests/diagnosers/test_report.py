@@ -100,3 +100,20 @@ def test_rows_of_two_commits_on_one_feature_table_are_said_to_share_the_records(
                      {}, {}, "default", 1.0, 3, 2, "bbb features f1")
     assert "paper_gust_aug computed now" in text
     assert "all on the feature table `f1`, so on the same records" in text
+
+
+def test_the_papers_reading_of_its_probabilities_is_measured_on_right_and_wrong_decisions():
+    import pandas as pd
+
+    from hexfdi.report.diagnosers import confidence_claim
+
+    a = pd.DataFrame({"withheld": [False] * 5 + [True],
+                      "label": [0, 0, 1, 2, 1, 1], "true_label": [0, 0, 1, 1, 2, 1],
+                      "p_healthy": [0.99, 0.90, 0.0, 0.0, 0.0, 0.0],
+                      "p_rotor1": [0.01, 0.10, 0.97, 0.45, 0.60, 0.99],
+                      "p_rotor2": [0.0, 0.0, 0.03, 0.55, 0.40, 0.01]})
+    got = confidence_claim(a)
+    # right: 0.99, 0.90, 0.97 (two above 95 %); wrong: 0.55 and 0.60; the withheld row is out
+    assert got["n_wrong"] == 2
+    assert abs(got["p95_right_pct"] - 200 / 3) < 1e-9
+    assert abs(got["p_wrong_mean_pct"] - 57.5) < 1e-9
