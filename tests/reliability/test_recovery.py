@@ -182,7 +182,7 @@ def test_cached_design_is_reused_only_when_intact(fake_design):
 def test_design_key_follows_the_source_of_the_design(monkeypatch):
     names = {p.relative_to(REPO / "hexfdi").as_posix() for p in stage.design_sources()}
     assert {"sim/controller.py", "sim/quasi_steady.py", "sim/trim.py", "sim/rotor.py",
-            "sim/inflow.py", "sim/airframe.py", "config.py"} <= names
+            "sim/inflow.py", "sim/airframe.py", "config/schema.py"} <= names
     assert "stages/report.py" not in names and "report/analysis.py" not in names
     assert "train.py" not in names and not any(n.startswith("diagnosers/") for n in names)
     sim = sim_params(compose([]))
