@@ -134,6 +134,7 @@ def _old_record(path: Path, config_hash: str) -> None:
     pq.write_table(tbl, path)
 
 
+@pytest.mark.slow  # ~50 s each of real Snakemake runs: the default suite stays under 15 min
 def test_adopt_records_moves_a_studys_own_records_into_the_store(tmp_path):
     from hexfdi.config import config_hash
     from hexfdi.stages.compose import Composer
@@ -163,6 +164,7 @@ def test_adopt_records_moves_a_studys_own_records_into_the_store(tmp_path):
     assert [r for r in js if family(r) == "simulate"] == ["simulate_b00_000"]
 
 
+@pytest.mark.slow  # ~50 s each of real Snakemake runs: the default suite stays under 15 min
 def test_adopt_from_hard_links_another_studys_records_of_an_equal_config(tmp_path):
     """A variant's override that became the default: the variant's records (other spelling,
     other keys) are taken for the new study after their config hash is checked, as hard links
