@@ -113,7 +113,9 @@ def run(cfg: Any) -> int:
             chans = list(doc["channels"]) if doc else list(out.bundle.channels)
             tr.log_monitor_model(
                 files[0], chans, list(doc["classes"]) if doc else out.bundle.classes,
-                pd.DataFrame(example, columns=chans),
+                # the example is the paper's strain scale: for a bundle of other inputs, none
+                pd.DataFrame(example, columns=chans) if chans == list(out.bundle.channels)
+                else None,
                 registered_model_name=tracking.experiment_name(cfg),
                 alias=(tracking.CHAMPION_ALIAS if str(cfg.study) == tracking.CHAMPION_STUDY
                        else None))
