@@ -21,10 +21,9 @@ import pandas as pd
 import scipy.stats
 
 from hexfdi import labels
-from hexfdi.features import FEATURE_COLUMNS, feature_columns, table_channels
+from hexfdi.features import feature_columns, table_channels
 
 VAL_FRACTION = 0.25
-CHANNELS = tuple(c[len("mean_"):] for c in FEATURE_COLUMNS)
 
 
 def scenario_split(table: pd.DataFrame, seed: int = 0, fraction: float = VAL_FRACTION

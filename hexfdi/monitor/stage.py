@@ -350,22 +350,6 @@ def _no_decisions(cfg: Any, t: np.ndarray, packed: Any) -> ConfigError:
                        "without a gap; no output written")
 
 
-def _diagnoser_document(path: Path) -> dict[str, Any] | None:
-    """The decoded JSON when ``path`` (a file or a folder holding model.json) is a diagnoser
-    bundle (format hexfdi.diagnoser/1), else None (left to load_bundle, whose errors apply)."""
-    from hexfdi.diagnosers.base import FORMAT
-
-    if path.is_dir():
-        path = path / "model.json"
-    if path.suffix.lower() != ".json" or not path.is_file():
-        return None
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return None
-    return doc if isinstance(doc, dict) and doc.get("format") == FORMAT else None
-
-
 def load_model(source: str, cfg: Any) -> tuple[Any, Any]:
     """(model, packed): the paper's Bundle and its packed arrays, or a diagnoser's Decider and
     the carrier that windows for it (module docstring). A malformed diagnoser bundle is one
@@ -373,12 +357,11 @@ def load_model(source: str, cfg: Any) -> tuple[Any, Any]:
     from hexfdi.monitor.batch import pack_bundle
     from hexfdi.stages.bundles import load_bundle
 
-    doc = _diagnoser_document(Path(str(source))) if str(source) else None
-    if doc is None:
-        bundle = load_bundle(str(source), cfg)  # a file, or from MLflow (runs:/, models:/)
-        if not isinstance(bundle, dict):
-            return bundle, pack_bundle(bundle)
-        doc = bundle  # another diagnoser's bundle, read from MLflow
+    # a file or an MLflow reference; another diagnoser's bundle comes back as its document
+    bundle = load_bundle(str(source), cfg)
+    if not isinstance(bundle, dict):
+        return bundle, pack_bundle(bundle)
+    doc = bundle
     from hexfdi import diagnosers
     from hexfdi.diagnosers.stream import carrier
 

@@ -240,7 +240,7 @@ def window_means(record: pd.DataFrame, window: float, stride: float) -> pd.DataF
     from hexfdi.features import infer_fs, window_features
 
     t = record["t"].to_numpy(np.float64)
-    cols = [c for c in fg.STRAIN_COLUMNS if c in record.columns]
+    cols = [c for c in record.columns if str(c).startswith("strain_out_")]  # every boom
     w = window_features(t, record[cols].to_numpy(np.float64), window, stride, infer_fs(t))
     out = pd.DataFrame(w.mean, columns=cols)
     out.insert(0, "t", w.t_end)

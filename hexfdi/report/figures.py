@@ -135,7 +135,7 @@ def _decision_panel(ax, tr: MonitorTrace) -> None:
 def _window_panel(ax, tr: MonitorTrace) -> None:
     wm = tr.window_means
     t = wm["t"].to_numpy(np.float64)
-    _boom_lines(ax, wm, STRAIN_COLUMNS, t)
+    _boom_lines(ax, wm, [c for c in wm.columns if c != "t"], t)  # every boom of the vehicle
     _events(ax, list(tr.events), "k")
     if tr.onset is not None:
         _events(ax, [tr.onset], "k")
