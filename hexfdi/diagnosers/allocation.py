@@ -55,6 +55,7 @@ from typing import Any
 
 import numpy as np
 
+from hexfdi.config import ConfigError
 from hexfdi.diagnosers import base, fitting
 from hexfdi.diagnosers.quantifiers import level_folds
 
@@ -85,6 +86,10 @@ class Allocation:
     name = "allocation"
 
     def fit(self, table: Any, params: Mapping[str, Any], ctx: base.FitContext) -> dict[str, Any]:
+        n = int(ctx.cfg.sim.vehicle.n_rotors)
+        if n != 6:  # x(d) is derived for the hexagon's mixer (module docstring)
+            raise ConfigError(f"model.name = 'allocation' needs the hexacopter's 6 rotors, got "
+                              f"sim.vehicle.n_rotors = {n}; use model=paper for this vehicle")
         alpha = float(ctx.cfg.model.regression.alpha)
         rotors, sel = {}, []
         for k in ctx.classes.rotors:

@@ -80,3 +80,14 @@ def test_a_method_is_found_by_its_module_beside_a_config_of_its_name():
     assert diagnosers.get("allocation") is allocation.METHOD
     # modules without a config of their name are not methods
     assert "fitting" not in diagnosers.names() and "base" not in diagnosers.names()
+
+
+def test_allocation_on_a_vehicle_other_than_the_hexacopter_is_a_one_line_error(train_table, ctx):
+    import dataclasses
+
+    from hexfdi.config import ConfigError, compose
+
+    octo = dataclasses.replace(ctx, cfg=compose(["sim/vehicle=octocopter"]))
+    with pytest.raises(ConfigError, match="sim.vehicle.n_rotors = 8") as e:
+        allocation.METHOD.fit(train_table, {}, octo)
+    assert "\n" not in str(e.value)
