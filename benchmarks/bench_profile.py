@@ -1,6 +1,9 @@
-"""Where one 2 ms step of the time loop goes, kernel by kernel (issue 19).
+"""Where one step of the time loop goes, kernel by kernel (issue 19).
 
-    python benchmarks/bench_profile.py [--duration 20] [--runs 3]
+    python benchmarks/bench_profile.py [--duration 20] [--runs 3] [OVERRIDE ...]
+
+(Hydra overrides of the sim section, e.g. ``sim.integrator.dt=0.004 sim.controller.rate=250``,
+profile another setting.)
 
 The benchmark scenario (6 m/s, 3 kg, severe turbulence, booms two-way, Rosenbrock-W with the
 default tableau) is packed and its time loop timed as CPU time of this process (median of
@@ -42,7 +45,7 @@ import numpy as np
 from numba import njit
 
 from hexfdi.config import compose, sim_params
-from hexfdi.sim import atmosphere, boom, inflow, loop, model, rotor
+from hexfdi.sim import atmosphere, boom, dynamics, inflow, integrators, loop, pack, rotor, state
 from hexfdi.sim.airframe import AP_OMEGA_MAX, AP_OMEGA_MIN, mix
 from hexfdi.sim.controller import control_law, integrator_rates
 
@@ -89,7 +92,7 @@ def _invert(n, J6, d, inv6, work):
 def _rhs(n, y, J, veh, rot, om, failed, turb_hub, turb_cg, gust, tip_vel, corr_F, corr_M, dy, L,
          fm, w_vhub, w_om):
     for _ in range(n):
-        model.vehicle_rhs(0.0, y, veh, rot, om, failed, turb_hub, turb_cg, gust, tip_vel, corr_F,
+        dynamics.vehicle_rhs(0.0, y, veh, rot, om, failed, turb_hub, turb_cg, gust, tip_vel, corr_F,
                           corr_M, dy, L, fm, w_vhub, w_om, np.bool_(False), J)
 
 
@@ -170,30 +173,32 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("overrides", nargs="*", help="Hydra overrides of the benchmark scenario")
     args = ap.parse_args()
 
-    sim = sim_params(compose([f"sim.duration={args.duration:g}", "sim/turbulence=severe"]))
-    mp = model.pack_model(sim, "bench")
-    model.run_pack(model.pack_model(sim_params(compose(["sim.duration=0.1"])), "warm"))
+    sim = sim_params(compose([f"sim.duration={args.duration:g}", "sim/turbulence=severe",
+                              *args.overrides]))
+    mp = pack.pack_model(sim, "bench")
+    pack.run_pack(pack.pack_model(sim_params(compose(["sim.duration=0.1"])), "warm"))
     cpu, n_jac = [], 0
     for _ in range(args.runs):
         c = time.process_time()
-        _, _, status, n_jac = model.run_pack_stats(mp)
+        _, _, status, n_jac = pack.run_pack_stats(mp)
         cpu.append(time.process_time() - c)
         assert status[0] == 0, status
     loop_cpu = statistics.median(cpu)
-    n_steps = int(mp.opts[model.LO_N_STEPS])
+    n_steps = int(mp.opts[state.LO_N_STEPS])
     step = loop_cpu / n_steps
-    n_rhs = (model.rhs_evaluations(mp) - 1) / n_steps  # per step
+    n_rhs = (pack.rhs_evaluations(mp) - 1) / n_steps  # per step
     n_r, n_x = mp.n_rotors, mp.n_x
-    n_stages = int(mp.rw[model.RW_S])
-    n_ctrl = int(mp.opts[model.LO_N_CTRL])
+    n_stages = int(mp.rw[integrators.RW_S])
+    n_ctrl = int(mp.opts[state.LO_N_CTRL])
 
     # ---- arguments at the initial (trim) state, 6 m/s hub wind -----------------------------
     y = mp.y0.copy()
-    i_in = model.inflow_offset(n_r)
+    i_in = state.inflow_offset(n_r)
     n_rk = i_in + n_r * n_x
-    om = y[model.I_OMEGA:i_in].copy()
+    om = y[state.I_OMEGA:i_in].copy()
     vh = np.tile([6.0, 0.0, -0.2], (n_r, 1))
     xin = y[i_in:n_rk].copy()
     rp, tab, spin = mp.rp, mp.tab, mp.spin
@@ -217,7 +222,7 @@ def main() -> None:
     t_inflow = t_in[0]
     inv6, work = np.zeros((n_r, n_x, n_x)), np.zeros((n_x, n_x))
     _rotors_jac(1, om, spin, vh, xin, rp, tab, L, dx, J)
-    d = 1.0 / (mp.dt * run.rw[model.RW_GAMMA])
+    d = 1.0 / (mp.dt * run.rw[integrators.RW_GAMMA])
     t_inv = per_call(lambda n: _invert(n, J, d, inv6, work), 20000)
     dy = np.zeros(n_rk)
     fm = np.zeros(6)
@@ -225,7 +230,7 @@ def main() -> None:
     rhs_args = (veh, rota, om, np.zeros(n_r, np.bool_), zr, np.zeros(6), dist.gust, zr,
                 np.zeros(3), np.zeros(3), dy, L, fm, np.zeros((n_r, 3)), np.zeros(n_r))
     t_rhs = per_call(lambda n: _rhs(n, y, J, *rhs_args), 20000)
-    model.vehicle_rhs(0.0, y, *rhs_args[:-5], F0 := np.zeros(n_rk), L0 := np.zeros_like(L),
+    dynamics.vehicle_rhs(0.0, y, *rhs_args[:-5], F0 := np.zeros(n_rk), L0 := np.zeros_like(L),
                       fm0 := np.zeros(6), np.zeros((n_r, 3)), np.zeros(n_r), np.bool_(False), J)
     U = np.zeros((n_stages, n_rk))
     sub_args = (mp.dt, y, F0, L0, fm0, U, np.empty(n_rk), np.empty(n_rk), inv6, run.rw, veh,

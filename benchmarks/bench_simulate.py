@@ -5,7 +5,7 @@
 Figures: (1) cold first-call time in a fresh process with an empty numba cache (compile +
 controller design), then warm (numba cache + disk design cache); (2) a 50 s scenario (6 m/s,
 3 kg, severe turbulence, booms two-way): time loop alone for the Rosenbrock-W integrator with
-the default tableau (model.ROSW_DEFAULT) and with the other one (ros34pw2 | ros3pw), and for the
+the default tableau (integrators.ROSW_DEFAULT) and with the other one (ros34pw2 | ros3pw), and for the
 explicit RK4 with its automatic stability sub-steps (the previous method),
 median of --runs runs, as CPU time of this process (what an idle core gives) and wall time (what
 this possibly shared machine gave); simulate() in total (packing, noise, DataFrame); peak RSS;
@@ -30,7 +30,7 @@ import time
 import numpy as np
 from numba import njit
 
-from hexfdi.sim import boom, model, rotor
+from hexfdi.sim import boom, dynamics, integrators, pack, rotor, state
 from hexfdi.sim.airframe import mix
 
 SNIPPET = ("import time; t=time.perf_counter(); from hexfdi.config import compose; "
@@ -90,13 +90,13 @@ def _rot_jac_loop(n, om, spin, vh, xin, rp, tab, L, dx, J):
 def _rhs_loop(n, y, J, veh, rot, om, failed, turb_hub, turb_cg, gust, tip_vel, corr_F, corr_M,
               dy, L, fm, w_vhub, w_om):
     for _ in range(n):
-        model.vehicle_rhs(0.0, y, veh, rot, om, failed, turb_hub, turb_cg, gust, tip_vel, corr_F,
+        dynamics.vehicle_rhs(0.0, y, veh, rot, om, failed, turb_hub, turb_cg, gust, tip_vel, corr_F,
                           corr_M, dy, L, fm, w_vhub, w_om, False, J)
 
 
 @njit
 def _boom_loop(n, L, f, z3, geom, modal, Phi, Gam, xb, Q, Q2):
-    """The boom kernels of one two-way step (model.run_loop): forces twice, accelerations, hub
+    """The boom kernels of one two-way step (loop.run_loop): forces twice, accelerations, hub
     reaction, tip kinematics, exact step, root strain and tip specific force."""
     F = np.zeros(3)
     M = np.zeros(3)
@@ -137,22 +137,22 @@ def main() -> None:
     cfg = compose([f"sim.duration={DURATION:g}", "sim/turbulence=severe"])
     sim = sim_params(cfg)
     # Rosenbrock-W with the default tableau first (peak RSS), then the other tableau, then RK4
-    others = [t for t in ("ros34pw2", "ros3pw") if t != model.ROSW_DEFAULT]
-    methods = [("rosw", model.ROSW_DEFAULT)] + [("rosw", t) for t in others]
-    methods += [] if args.no_rk4 else [("rk4", model.ROSW_DEFAULT)]
+    others = [t for t in ("ros34pw2", "ros3pw") if t != integrators.ROSW_DEFAULT]
+    methods = [("rosw", integrators.ROSW_DEFAULT)] + [("rosw", t) for t in others]
+    methods += [] if args.no_rk4 else [("rk4", integrators.ROSW_DEFAULT)]
     loop_cpu = {}
     for method, tableau in methods:
         key = tableau if method == "rosw" else "rk4"
-        mp = model.pack_model(sim, "bench", method=method, tableau=tableau)
-        model.run_pack(model.pack_model(sim_params(compose(["sim.duration=0.1"])), "warm",
+        mp = pack.pack_model(sim, "bench", method=method, tableau=tableau)
+        pack.run_pack(pack.pack_model(sim_params(compose(["sim.duration=0.1"])), "warm",
                                         method=method, tableau=tableau))
-        cpu, wall, (_, _, status, n_jac) = timed(lambda mp=mp: model.run_pack_stats(mp),
+        cpu, wall, (_, _, status, n_jac) = timed(lambda mp=mp: pack.run_pack_stats(mp),
                                                   args.runs)
         assert status[0] == 0, status
         loop_cpu[key] = (cpu, mp, n_jac)
-        if key == model.ROSW_DEFAULT:  # before anything else is compiled or run in this process
+        if key == integrators.ROSW_DEFAULT:  # before anything else is compiled or run in this process
             rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        n_sub = int(mp.opts[model.LO_N_SUB])
+        n_sub = int(mp.opts[state.LO_N_SUB])
         what = (f"Rosenbrock-W {tableau}, {n_sub} step(s) per dt, {n_jac} Jacobian "
                 f"refreshes" if method == "rosw" else
                 f"explicit RK4, {n_sub} sub-steps (inflow |λ|max = {mp.lam_max:.0f} 1/s)")
@@ -161,7 +161,7 @@ def main() -> None:
         print(f"  time loop alone, median of {args.runs}: CPU {cpu:6.2f} s -> RTF "
               f"{DURATION / cpu:6.1f}x | wall {wall:6.2f} s -> RTF {DURATION / wall:6.1f}x")
     print(f"peak RSS after packing and running the Rosenbrock-W scenario: {rss:.0f} MB")
-    cpu_p, _, _ = timed(lambda: model.pack_model(sim, "bench", method="rosw"), 1)
+    cpu_p, _, _ = timed(lambda: pack.pack_model(sim, "bench", method="rosw"), 1)
     cpu, wall, _ = timed(lambda: simulate(cfg, "bench"), 1)
     print(f"pack_model (trim, tables, noise, stiffness bound): CPU {cpu_p:5.2f} s per scenario")
     print(f"simulate() total (integrator from the config: {sim.integrator.method} "
@@ -169,9 +169,9 @@ def main() -> None:
           f"{cpu:6.2f} s -> RTF {DURATION / cpu:5.1f}x | wall {wall:6.2f} s")
 
     # ---- cost split per 2 ms step (Rosenbrock-W, each tableau) -----------------------------
-    mp = loop_cpu[model.ROSW_DEFAULT][1]
+    mp = loop_cpu[integrators.ROSW_DEFAULT][1]
     y = mp.y0.copy()
-    n_rk = model.inflow_offset(mp.n_rotors) + mp.n_rotors * mp.n_x
+    n_rk = state.inflow_offset(mp.n_rotors) + mp.n_rotors * mp.n_x
     om = y[12:18].copy()
     vh = np.tile([6.0, 0.0, -0.2], (6, 1))
     xin = y[18:n_rk].copy()
@@ -196,10 +196,10 @@ def main() -> None:
     t_jac = per_call(rot_jac, 5000) - t_rot
     t_rhs = per_call(rhs, 20000)
     t_boom = per_call(booms, 20000)
-    for tableau in [model.ROSW_DEFAULT] + others:
+    for tableau in [integrators.ROSW_DEFAULT] + others:
         cpu_loop, mp, n_jac = loop_cpu[tableau]
-        n_steps = int(mp.opts[model.LO_N_STEPS])
-        n_rhs = model.rhs_evaluations(mp)
+        n_steps = int(mp.opts[state.LO_N_STEPS])
+        n_rhs = pack.rhs_evaluations(mp)
         per_step = cpu_loop / n_steps
         parts = {
             "6-rotor BET + Peters–He calls": n_rhs * t_rot / n_steps,
@@ -223,7 +223,7 @@ def main() -> None:
     t_clip = per_call(lambda n: _mix_loop(n, c_clip, mp.mixer, 0.0, 940.0, out6), 200000)
     print(f"mixer per control step: {t_mix * 1e6:.2f} us (no rotor clipped), "
           f"{t_clip * 1e6:.2f} us (re-allocation after clipping)")
-    cpu_loop = loop_cpu[model.ROSW_DEFAULT][0]
+    cpu_loop = loop_cpu[integrators.ROSW_DEFAULT][0]
     if "rk4" in loop_cpu:
         print(f"speed-up of the time loop over explicit RK4: "
               f"{loop_cpu['rk4'][0] / cpu_loop:.2f}x (CPU)")

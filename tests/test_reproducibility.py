@@ -183,7 +183,10 @@ def test_the_hexacopter_layout_fields_leave_the_config_hash_as_it_was_before_the
     sim = to_dict(cfg)["sim"]
     assert sim["vehicle"]["spin"] == [1.0, -1.0, 1.0, -1.0, 1.0, -1.0]
     old = {**sim, "vehicle": {k: v for k, v in sim["vehicle"].items()
-                              if k not in ("rotor_azimuth_offset_deg", "spin")}}
+                              if k not in ("rotor_azimuth_offset_deg", "spin")},
+           # the later hash-neutral field: the Dryden grid at the integrator step (2 ms)
+           "turbulence": {k: v for k, v in sim["turbulence"].items() if k != "noise_dt"}}
+    assert sim["turbulence"]["noise_dt"] == sim["integrator"]["dt"] == 0.002
     assert config_hash(cfg, "sim") == _v1_hash(old)
     whole = to_dict(cfg)
     assert config_hash(cfg) == _v1_hash({**whole, "sim": old})

@@ -19,7 +19,8 @@
 # takes equal-config records instead.)
 #
 # Fields: name (folder-safe: [a-z0-9][a-z0-9_-]*), hypothesis (0 = baseline, 1-7 = issue 13's
-# numbering), overrides (Hydra overrides of the study), description (one line).
+# numbering, 8 = the numerics of issue 19: is any of the gap a numerical artefact, and what does
+# cheaper numerics cost), overrides (Hydra overrides of the study), description (one line).
 variants:
   - name: baseline
     hypothesis: 0
@@ -81,3 +82,7 @@ variants:
     hypothesis: 5
     overrides: [sim.turbulence.scale_length_override=0.6096, sim.boom.tip_loads=thrust]
     description: combination of H1 and H5 (literal length scale, root strain from thrust only)
+  - name: h8-numerics-fast
+    hypothesis: 8
+    overrides: [sim.boom.tip_loads=thrust, sim/numerics=fast]
+    description: cheaper numerics (ROS3Pw at a 4 ms step, 8 x 8 blade-element points, the controller at 250 Hz; conf/sim/numerics/fast.yaml), the same turbulence realisation; on the decided defaults (thrust-only booms, H5)

@@ -10,6 +10,7 @@ defaults:
   - fault: none
   - sensors: default
   - integrator: rosw
+  - numerics: null     # sim/numerics=fast: cheaper step and quadrature (conf/sim/numerics/)
   - _self_
 
 flight:

@@ -32,10 +32,25 @@ def to_dict(cfg: DictConfig) -> dict[str, Any]:
 HASH_NEUTRAL_SIM_FIELDS: dict[tuple[str, str], Any] = {
     ("vehicle", "rotor_azimuth_offset_deg"): 0.0,
     ("vehicle", "spin"): [1.0, -1.0, 1.0, -1.0, 1.0, -1.0],
+    ("turbulence", "noise_dt"): None,
 }
+# turbulence.noise_dt equal to integrator.dt is the behaviour before the field (one Dryden step
+# and one draw per integrator step, bit for bit), so it hashes as the field's old value does.
+
+
+def _noise_dt_at_integrator_dt(sim: dict) -> bool:
+    turb, integ = sim.get("turbulence"), sim.get("integrator")
+    if not (isinstance(turb, dict) and isinstance(integ, dict)):
+        return False
+    a, b = turb.get("noise_dt"), integ.get("dt")
+    return _same_value(a, b) if isinstance(b, (int, float)) and not isinstance(b, bool) else False
 
 
 def _same_value(a: Any, b: Any) -> bool:
+    if b is None:
+        return a is None
+    if a is None:
+        return False
     if isinstance(b, list):
         return isinstance(a, (list, tuple)) and len(a) == len(b) and all(
             _same_value(x, y) for x, y in zip(a, b, strict=True))
@@ -47,9 +62,12 @@ def _hash_view(sim: Any) -> Any:
     if not isinstance(sim, dict):
         return sim
     out = dict(sim)
+    at_dt = _noise_dt_at_integrator_dt(sim)
     for (group, key), old in HASH_NEUTRAL_SIM_FIELDS.items():
         sub = out.get(group)
-        if isinstance(sub, dict) and key in sub and _same_value(sub[key], old):
+        if isinstance(sub, dict) and key in sub and (
+                _same_value(sub[key], old) or (at_dt and (group, key) == ("turbulence",
+                                                                        "noise_dt"))):
             out[group] = {k: v for k, v in sub.items() if k != key}
     return out
 

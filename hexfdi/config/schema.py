@@ -215,6 +215,13 @@ class TurbulenceConfig:
     scale_length_override: Optional[float] = param(None, lo=0.0, hi=1.0e4, open="lo", unit="m")
     # m/s, floor of V in the filters (hover)
     min_airspeed: float = param(1.0, lo=0.0, hi=1000.0, open="lo", unit="m/s")
+    # s, the Dryden filters' own step, one unit-normal draw per step of it, so that the
+    # realisation (the weather) does not change with the integrator step: it divides
+    # integrator.dt (several Dryden steps per integrator step) or is a whole multiple of it (the
+    # turbulence held over whole steps) (hexfdi/sim/loop.py); None: the integrator step itself
+    # (the records made before the field)
+    noise_dt: Optional[float] = param(0.002, lo=0.0, hi=0.01, open="lo", unit="s",
+                                      cross="a whole multiple or fraction of integrator.dt")
     angular: bool = True  # p, q, r on/off
     # MathWorks sign variants
     angular_signs: str = param("-q+r", choices=("-q+r", "+q-r", "+q+r"))

@@ -214,6 +214,14 @@ def validate_sim(sim: Any, prefix: str = "sim") -> None:
     _rate(f"{p}.controller.rate", c.rate, i.dt, p)
 
     t = sim.turbulence
+    if t.noise_dt is not None:
+        _range(f"{p}.turbulence.noise_dt", t.noise_dt, 0.0, 0.01, lo_open=True, unit="s")
+        ratio = max(i.dt / t.noise_dt, t.noise_dt / i.dt)
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+            raise ConfigError(f"{p}.turbulence.noise_dt = {t.noise_dt!r} and {p}.integrator.dt "
+                              f"= {i.dt:g} s: one must be a whole multiple of the other (the "
+                              "Dryden grid divides the integrator step, or is held over whole "
+                              "steps)")
     if t.level == "none" and t.w20_kt != 0.0:
         raise ConfigError(f"{p}.turbulence.w20_kt = {t.w20_kt!r} must be 0 when "
                           f"{p}.turbulence.level = none")

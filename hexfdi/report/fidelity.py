@@ -140,9 +140,9 @@ def parse_catalogue(data: Any, source: str = "variants") -> list[Variant]:
             raise ConfigError(f"{key}.name = {name!r} must match [a-z0-9][a-z0-9_-]* "
                               f"(the study folder {STUDY_PREFIX}<name>)")
         h = v.get("hypothesis")
-        if isinstance(h, bool) or not isinstance(h, int) or not 0 <= h <= 7:
-            raise ConfigError(f"{key}.hypothesis = {h!r} must be an integer 0-7 "
-                              "(0 baseline, 1-7 issue 13)")
+        if isinstance(h, bool) or not isinstance(h, int) or not 0 <= h <= 8:
+            raise ConfigError(f"{key}.hypothesis = {h!r} must be an integer 0-8 "
+                              "(0 baseline, 1-7 issue 13, 8 the numerics of issue 19)")
         ovs = v.get("overrides", [])
         if not isinstance(ovs, list) or not all(isinstance(o, str) and "=" in o for o in ovs):
             raise ConfigError(f"{key}.overrides = {ovs!r} must be a list of key=value strings")

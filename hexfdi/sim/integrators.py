@@ -36,6 +36,7 @@ h = 2 ms.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING
 
@@ -318,9 +319,12 @@ def rosw_tableau(name: str = ROSW_DEFAULT) -> np.ndarray:
     return np.concatenate([[float(n), g], a.ravel(), C.ravel(), m, b, alpha.sum(axis=1)])
 
 
+@functools.cache
 def explicit_stability_radius(name: str = ROSW_DEFAULT) -> float:
     """Real-axis stability radius of a Rosenbrock-W method on the rows with W = 0 (there it is
-    the explicit RK (α, b)): largest r with |R(−x)| ≤ 1 on [0, r], R(z) = 1 + z bᵀ(I − zα)⁻¹𝟙."""
+    the explicit RK (α, b)): largest r with |R(−x)| ≤ 1 on [0, r], R(z) = 1 + z bᵀ(I − zα)⁻¹𝟙.
+    A constant of the tableau, scanned once per process (~2,000 solves, 80 ms: it was a third
+    of a 10 s record's set-up when scanned per record)."""
     _, alpha, _, b = ROSW_METHODS[name]
     alpha, b = np.asarray(alpha, float), np.asarray(b, float)
     n = b.size

@@ -92,6 +92,8 @@ from hexfdi.sim.state import (
     LO_N_JAC,
     LO_N_STEPS,
     LO_N_SUB,
+    LO_N_TURB,
+    LO_TURB_HOLD,
     LO_TWO_WAY,
     LO_VEL_AIR,
     METHOD_ROSW,
@@ -154,6 +156,8 @@ def run_loop(run, vehicle, rotor_arrays, control, booms, dist, out_rec, out_full
     n_sub = int(opts[LO_N_SUB])
     rosw = int(opts[LO_METHOD]) == METHOD_ROSW
     n_jac = int(opts[LO_N_JAC])
+    n_turb = int(opts[LO_N_TURB])
+    n_hold = int(opts[LO_TURB_HOLD])
     h = dt / n_sub
     n_r = hubs.shape[0]  # rotors (and booms: one per rotor, layout.py)
     i_in = inflow_offset(n_r)
@@ -412,8 +416,14 @@ def run_loop(run, vehicle, rotor_arrays, control, booms, dist, out_rec, out_full
         for a in range(3):
             va = y[6 + a] - (C[a, 0] * ge[0] + C[a, 1] * ge[1] + C[a, 2] * ge[2])
             V2 += va * va
-        atmosphere.dryden_step(x_turb, math.sqrt(V2), dt, dist.turb, dist.noise[j + 1], x_turb,
-                               turb6)
+        V = math.sqrt(V2)
+        if n_turb == 1 and n_hold == 1:
+            atmosphere.dryden_step(x_turb, V, dt, dist.turb, dist.noise[j + 1], x_turb, turb6)
+        elif (j + 1) % n_hold == 0:  # on the noise grid, V held; turb6 then held n_hold steps
+            k0 = ((j + 1) // n_hold - 1) * n_turb
+            for m in range(n_turb):
+                atmosphere.dryden_step(x_turb, V, dt * n_hold / n_turb, dist.turb,
+                                       dist.noise[k0 + m + 1], x_turb, turb6)
         # ---- divergence ---------------------------------------------------------------------
         for k in range(n_y):
             if not (abs(y[k]) <= limit):

@@ -41,6 +41,8 @@ from hexfdi.sim.state import (
     LO_N_JAC,
     LO_N_STEPS,
     LO_N_SUB,
+    LO_N_TURB,
+    LO_TURB_HOLD,
     LO_TWO_WAY,
     LO_VEL_AIR,
     METHOD_RK4,
@@ -127,6 +129,17 @@ def _steps(key: str, ratio: float) -> int:
 METHODS = ("rosw", "rk4")
 
 
+def _noise_grid(noise_dt, dt: float) -> tuple[int, int]:
+    """(Dryden steps per hold, integrator steps per hold) of the turbulence grid: noise_dt
+    divides dt (several Dryden steps per integrator step) or dt divides noise_dt (the turbulence
+    held over several integrator steps); None: one Dryden step per integrator step."""
+    if noise_dt is None:
+        return 1, 1
+    if float(noise_dt) <= dt:
+        return _steps("sim.integrator.dt / sim.turbulence.noise_dt", dt / float(noise_dt)), 1
+    return 1, _steps("sim.turbulence.noise_dt / sim.integrator.dt", float(noise_dt) / dt)
+
+
 def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method=None,
                n_sub=None, n_jac: int = N_JAC_DEFAULT, tableau=None) -> ModelPack:
     """Pack a ``SimConfig`` into arrays: initial trim state, controller schedule at the run's
@@ -177,7 +190,9 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
 
     tp_params = atmosphere.TurbulenceParams.from_config(sim.turbulence)
     turb = atmosphere.pack_turbulence(tp_params)
-    noise = atmosphere.turbulence_noise(int(sim.seed), scenario_id, n_steps)
+    n_turb, n_hold = _noise_grid(sim.turbulence.noise_dt, dt)
+    noise = atmosphere.turbulence_noise(int(sim.seed), scenario_id,
+                                        n_steps // n_hold * n_turb)
     x_turb0 = np.zeros(atmosphere.N_TURB_STATES)
     atmosphere.dryden_init(turb, noise[0], x_turb0)
     gust = atmosphere.pack_gust(atmosphere.GustParams.from_config(sim.gust))
@@ -190,6 +205,8 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     opts = np.zeros(N_LO)
     opts[LO_N_STEPS] = n_steps
     opts[LO_N_CTRL] = n_ctrl
+    opts[LO_N_TURB] = n_turb
+    opts[LO_TURB_HOLD] = n_hold
     opts[LO_N_BLOCK] = n_block
     opts[LO_BLOCK_MEAN] = 1.0 if sim.sensors.anti_alias == "block_mean" else 0.0
     opts[LO_FULL] = 1.0 if sim.sensors.full_rate else 0.0

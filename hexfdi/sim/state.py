@@ -87,7 +87,12 @@ LO_VEL_AIR = 11
 # (the strain), the default (conf/fidelity/decisions.md H5); 0 (all): every rotor load bends
 # the boom.
 LO_BOOM_THRUST = 12
-N_LO = 13
+# The Dryden filters advance on their own grid (sim.turbulence.noise_dt), one unit-normal row per
+# step of it, so the realisation does not follow the integrator dt: LO_N_TURB Dryden steps every
+# LO_TURB_HOLD integrator steps (one of the two is 1; both 1: one per step, as before the field)
+LO_N_TURB = 13
+LO_TURB_HOLD = 14
+N_LO = 15
 METHOD_RK4, METHOD_ROSW = 0, 1
 # ---- command vector ----------------------------------------------------------------------------
 CMD_U0, CMD_U1, CMD_T_CHANGE, CMD_V, CMD_Z, CMD_PSI = range(6)

@@ -35,7 +35,8 @@ def test_catalogue_covers_every_hypothesis_with_the_briefed_overrides():
     old, new = "sim.boom.tip_loads=all", "sim.boom.tip_loads=thrust"
     assert CATALOGUE[0].name == "baseline" and CATALOGUE[0].overrides == (old,)
     assert by["h5-no-hub-loads"].overrides == (new,)
-    assert {v.hypothesis for v in CATALOGUE} == set(range(8))
+    assert {v.hypothesis for v in CATALOGUE} == set(range(9))
+    assert by["h8-numerics-fast"].overrides == (new, "sim/numerics=fast")
     assert by["h1-length-0p6096"].overrides == (old, "sim.turbulence.scale_length_override=0.6096")
     assert by["h6-noise-0"].overrides == (new, "sim.sensors.strain_noise=0.0")
     assert by["h6-no-anti-alias"].overrides == (new, "sim.sensors.anti_alias=none")
