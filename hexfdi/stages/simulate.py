@@ -13,10 +13,17 @@ OpenBLAS kernels moved the records by up to 4·10⁻¹⁷ strain) and the design
 (``controller.DESIGN_BLAS_THREADS``; files written before it was pinned carry another key).
 A file is used only if it carries this key and its content checksum matches
 (``schedule_checksum``); a stale, corrupt or edited file is redesigned and replaced, atomically.
+
+Trim cache (in-process): a batch job simulates many scenarios of one flight state (Table 1: up
+to 21 fault records per speed and weight), and the trim (a Newton solve on the quasi-steady
+BET vehicle, ~30 ms) reads only sim.vehicle, sim.rotor and the flight state, so
+``trim_point`` solves it once per distinct value of those; a fresh solve gives the same bits.
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import hashlib
 import json
 import os
@@ -34,7 +41,9 @@ from hexfdi.io import write_record
 from hexfdi.scenarios import scenario_metadata
 from hexfdi.sim import controller
 from hexfdi.sim.controller import Schedule
+from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
 from hexfdi.sim.simulate import simulate_detailed
+from hexfdi.sim.trim import TrimPoint, solve_trim
 
 # ------------------------------------------------------------------------------------------------
 # controller design disk cache
@@ -166,6 +175,25 @@ def design_schedule(sim) -> Schedule:
     return controller.design_schedule(sim, designer=disk_cached_design)
 
 
+_TRIMS: dict[str, TrimPoint] = {}
+_TRIMS_MAX = 64
+
+
+def trim_point(sim) -> TrimPoint:
+    """The trim of ``sim`` (what ``pack.pack_model`` solves), from the in-process cache when this
+    vehicle, rotor and flight state were trimmed before; a copy, so no caller shares arrays."""
+    f = sim.flight
+    key = json.dumps([dataclasses.asdict(sim.vehicle), dataclasses.asdict(sim.rotor),
+                      float(f.weight), float(f.speed), float(f.heading)], sort_keys=True,
+                     default=str)
+    if key not in _TRIMS:
+        if len(_TRIMS) >= _TRIMS_MAX:
+            _TRIMS.clear()
+        _TRIMS[key] = solve_trim(QuasiSteadyVehicle(sim, float(f.weight)), float(f.speed),
+                                 float(f.heading))
+    return copy.deepcopy(_TRIMS[key])
+
+
 # ------------------------------------------------------------------------------------------------
 # the stage
 # ------------------------------------------------------------------------------------------------
@@ -174,7 +202,8 @@ def design_schedule(sim) -> Schedule:
 def run(cfg) -> int:
     """``hexfdi simulate <overrides>``: simulate and write ``paths.output`` (one Parquet; with
     sim.sensors.full_rate also ``<stem>.full.parquet``)."""
-    res = simulate_detailed(cfg, schedule=design_schedule(sim_params(cfg)))
+    sim = sim_params(cfg)
+    res = simulate_detailed(cfg, schedule=design_schedule(sim), trim=trim_point(sim))
     out = Path(str(cfg.paths.output))
     meta = scenario_metadata(cfg)
     meta["status"] = res.status

@@ -7,3 +7,7 @@ printshellcmds: true      # show the hexfdi command of each job
 show-failed-logs: true    # print the job log (results/<study>/logs/...) of a failed job
 keep-going: true          # a failed job (e.g. one diverging scenario) does not stop the others
 latency-wait: 5           # seconds to wait for an output to appear (local disk)
+# greedy job selection instead of the default ILP (pulp/CBC): the ILP solves a new integer
+# programme, in a CBC subprocess, every time a job finishes; with 100-odd jobs of one thread
+# each on 2 cores it only spent CPU beside the jobs (issue 19; docs/timings.md)
+scheduler: greedy

@@ -173,3 +173,21 @@ def test_loss_of_control_without_numerical_divergence_is_caught():
     assert len(res.record) == round(t_loss * 10) - 1
     assert (res.record["Z"] + 5.0).abs().max() <= LOST_ALTITUDE
     assert res.full["t"].iloc[-1] == pytest.approx(res.record["t"].iloc[-1])
+
+
+def test_a_trim_from_the_stage_cache_gives_the_record_of_a_fresh_trim():
+    from hexfdi.config import sim_params
+    from hexfdi.sim.simulate import simulate_detailed
+    from hexfdi.stages.simulate import _TRIMS, trim_point
+
+    base = ["sim.duration=2", "sim/turbulence=light", "sim/fault=rotor", "sim.fault.onset=1"]
+    a, b = (compose(base + [f"sim.fault.degradation={d}"]) for d in (0.3, 0.7))
+    _TRIMS.clear()
+    first = trim_point(sim_params(a))
+    assert len(_TRIMS) == 1
+    cached = trim_point(sim_params(b))  # same vehicle, rotor and flight state: a cache hit
+    assert len(_TRIMS) == 1 and cached.omega is not first.omega
+    for cfg, tp in ((a, first), (b, cached)):
+        pd.testing.assert_frame_equal(simulate_detailed(cfg, trim=tp).record, simulate(cfg))
+    trim_point(sim_params(compose(base + ["sim.flight.weight=3.5"])))
+    assert len(_TRIMS) == 2
