@@ -66,7 +66,7 @@ def test_table1_dry_run_has_the_expected_jobs_per_rule(tmp_path):
     js = jobs(text)
     per_rule = Counter(family(r) for r, _ in js)
     table1 = expand_grid(compose(["grid=table1"]).grid)
-    n_sim_jobs = len(batches(table1, 600.0))
+    n_sim_jobs = len(batches(table1, 1200.0))
     n_mon_jobs = math.ceil(554 / 60)
     assert per_rule == {"scenarios": 1, "simulate": n_sim_jobs, "link": n_sim_jobs,
                         "mlflow_init": 1, "features": 1, "train": 1, "monitor": n_mon_jobs,
@@ -237,7 +237,7 @@ def test_nothing_reruns_unless_a_config_value_it_reads_changes(smoke_run):
     assert set(model) == {"train", "monitor", "report", "all"}
     sim = Counter(family(r) for r, _ in jobs(dry(
         wd, *SMOKE[:3], 'overrides=["tracking=off","sim.sensors.strain_noise=1e-6"]')))
-    assert sim["simulate"] == len(batches(expand_grid(compose(["grid=smoke"]).grid), 600.0))
+    assert sim["simulate"] == len(batches(expand_grid(compose(["grid=smoke"]).grid), 1200.0))
     assert sim["scenarios"] == 1 and sim["features"] == 1
 
 

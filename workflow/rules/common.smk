@@ -35,7 +35,10 @@ DEFAULTS = {
     "study": "default",  # results/<study>/, reports/<study>/
     "grid": "table1",  # conf/grid/<grid>.yaml
     "overrides": [],  # Hydra overrides of the study, appended after each scenario's own
-    "sim_batch_seconds": 600.0,  # simulated seconds per simulate job (<= 0: one per job)
+    # simulated seconds per simulate job (<= 0: one per job); each job pays ~2.8 s of start-up
+    # (interpreter, imports, Hydra's defaults pass, numba cache): at 600 s that was a quarter of
+    # the fast study's simulation CPU (docs/timings.md)
+    "sim_batch_seconds": 1200.0,
     "monitor_batch": 60,  # records per monitor job (<= 0: one per job)
     "sim_wall_per_sim_s": 0.05,  # expected wall s per simulated s (SLURM runtime requests)
     "code_trigger": True,  # a change of a stage's hexfdi source reruns that stage's jobs
