@@ -85,9 +85,7 @@ def train_models(table: pd.DataFrame, cfg: Any, provenance: dict[str, Any] | Non
                          f"found {present}")
     X = bal[list(feature_columns(channels))].to_numpy(np.float64)
     y = bal["label"].to_numpy(np.int64)
-    split = pmod.stratified_split(y, list(pc.split), int(pc.seed))
-    result = pmod.train_perceptron(X[split.learn], y[split.learn], X[split.val], y[split.val],
-                                   pc, classes, channels)
+    result, split = pmod.train_on_split(X, y, pc, classes, channels)
     acc = {}
     for name, idx in (("learn", split.learn), ("val", split.val), ("test", split.test)):
         acc[name] = float(np.mean(pmod.predict_labels(result, X[idx]) == y[idx]))

@@ -21,36 +21,32 @@ def to_dict(cfg: DictConfig) -> dict[str, Any]:
     return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)  # type: ignore[return-value]
 
 
-# Fields added to the sim section after records were first keyed by its hash, with the value
+# Fields added to the sim section after records were first keyed by its hash, with the values
 # every record made before the field existed was simulated with (the hexacopter layout that
 # hexfdi/sim/layout.py made configurable). config_hash leaves such a field out while it holds
-# that value, so a config that means what it meant before keeps its hash: its record's metadata
-# config_hash and its shared-store key (results/sims/<key>.parquet, scenarios.record_key) are
-# unchanged and no user's store is re-simulated for the new field. Any other value enters the
-# hash, so configs that differ in the field never share a hash (a dict with the key and one
-# without it serialise differently). A field added later joins this table with its old value.
-HASH_NEUTRAL_SIM_FIELDS: dict[tuple[str, str], Any] = {
-    ("vehicle", "rotor_azimuth_offset_deg"): 0.0,
-    ("vehicle", "spin"): [1.0, -1.0, 1.0, -1.0, 1.0, -1.0],
-    ("turbulence", "noise_dt"): None,
+# one of those values, so a config that means what it meant before keeps its hash: its record's
+# metadata config_hash and its shared-store key (results/sims/<key>.parquet,
+# scenarios.record_key) are unchanged and no user's store is re-simulated for the new field. Any
+# other value enters the hash, so configs that differ in the field never share a hash (a dict
+# with the key and one without it serialise differently). A field added later joins this table
+# with its old values; a callable old value is read off the sim section itself.
+def _integrator_step(sim: dict) -> Any:
+    integ = sim.get("integrator")
+    return integ.get("dt") if isinstance(integ, dict) else None
+
+
+HASH_NEUTRAL_SIM_FIELDS: dict[tuple[str, str], tuple[Any, ...]] = {
+    ("vehicle", "rotor_azimuth_offset_deg"): (0.0,),
+    ("vehicle", "spin"): ([1.0, -1.0, 1.0, -1.0, 1.0, -1.0],),
+    # null, or the integrator step itself: one Dryden step and one draw per integrator step, the
+    # records before the field bit for bit
+    ("turbulence", "noise_dt"): (None, _integrator_step),
 }
-# turbulence.noise_dt equal to integrator.dt is the behaviour before the field (one Dryden step
-# and one draw per integrator step, bit for bit), so it hashes as the field's old value does.
-
-
-def _noise_dt_at_integrator_dt(sim: dict) -> bool:
-    turb, integ = sim.get("turbulence"), sim.get("integrator")
-    if not (isinstance(turb, dict) and isinstance(integ, dict)):
-        return False
-    a, b = turb.get("noise_dt"), integ.get("dt")
-    return _same_value(a, b) if isinstance(b, (int, float)) and not isinstance(b, bool) else False
 
 
 def _same_value(a: Any, b: Any) -> bool:
     if b is None:
         return a is None
-    if a is None:
-        return False
     if isinstance(b, list):
         return isinstance(a, (list, tuple)) and len(a) == len(b) and all(
             _same_value(x, y) for x, y in zip(a, b, strict=True))
@@ -62,12 +58,10 @@ def _hash_view(sim: Any) -> Any:
     if not isinstance(sim, dict):
         return sim
     out = dict(sim)
-    at_dt = _noise_dt_at_integrator_dt(sim)
-    for (group, key), old in HASH_NEUTRAL_SIM_FIELDS.items():
+    for (group, key), olds in HASH_NEUTRAL_SIM_FIELDS.items():
         sub = out.get(group)
-        if isinstance(sub, dict) and key in sub and (
-                _same_value(sub[key], old) or (at_dt and (group, key) == ("turbulence",
-                                                                        "noise_dt"))):
+        if isinstance(sub, dict) and key in sub and any(
+                _same_value(sub[key], o(sim) if callable(o) else o) for o in olds):
             out[group] = {k: v for k, v in sub.items() if k != key}
     return out
 

@@ -72,23 +72,31 @@ def columns(name: str) -> list[str]:
     return [f"mean_{c}" for c in means] + [f"std_{c}" for c in stds]
 
 
+def _fit_set(train: pd.DataFrame, cfg: Any, name: str, classes: Sequence[int]
+             ) -> tuple[Any, int]:
+    """The train stage's perceptron recipe on set ``name``'s columns: the training windows in
+    record order, class-balanced with the grid seed, Table 2's split and training. Returns the
+    fitted perceptron and the number of balanced windows."""
+    from hexfdi.features import balance
+    from hexfdi.models import perceptron as pmod
+
+    cols = columns(name)
+    tr = train.sort_values(["scenario_id", "t_end"], kind="stable").reset_index(drop=True)
+    bal = tr[balance(tr["label"].to_numpy(), int(cfg.grid.seed))]
+    X, y = bal[cols].to_numpy(np.float64), bal["label"].to_numpy(np.int64)
+    res, _ = pmod.train_on_split(X, y, cfg.model.perceptron, classes, tuple(cols))
+    return res, int(len(bal))
+
+
 def fit_and_score(train: pd.DataFrame, test: pd.DataFrame, cfg: Any, name: str
                   ) -> dict[str, Any]:
     """Train the paper's perceptron on set ``name`` (train stage recipe) and score its window
     classification % on ``test`` per health kind (healthy, gust, fault) and overall."""
     from hexfdi import labels
-    from hexfdi.features import balance
     from hexfdi.models import perceptron as pmod
 
     cols = columns(name)
-    classes = labels.from_config(cfg).classes
-    tr = train.sort_values(["scenario_id", "t_end"], kind="stable").reset_index(drop=True)
-    bal = tr[balance(tr["label"].to_numpy(), int(cfg.grid.seed))]
-    X, y = bal[cols].to_numpy(np.float64), bal["label"].to_numpy(np.int64)
-    pc = cfg.model.perceptron
-    split = pmod.stratified_split(y, list(pc.split), int(pc.seed))
-    res = pmod.train_perceptron(X[split.learn], y[split.learn], X[split.val], y[split.val], pc,
-                                classes, tuple(cols))
+    res, _ = _fit_set(train, cfg, name, labels.from_config(cfg).classes)
     pred = pmod.predict_labels(res, test[cols].to_numpy(np.float64))
     ok = pred == test["label"].to_numpy(np.int64)
     kind = test["health"].astype(str).map(lambda h: "fault" if h.startswith("rotor") else h)
@@ -224,23 +232,14 @@ def fit_row(name: str, train: pd.DataFrame, cfg: Any, ctx: Any, quantifier: Mapp
     import dataclasses
 
     from hexfdi.diagnosers.base import document
-    from hexfdi.features import balance
-    from hexfdi.models import perceptron as pmod
 
-    cols = columns(name)
-    tr = train.sort_values(["scenario_id", "t_end"], kind="stable").reset_index(drop=True)
-    bal = tr[balance(tr["label"].to_numpy(), int(cfg.grid.seed))]
-    X, y = bal[cols].to_numpy(np.float64), bal["label"].to_numpy(np.int64)
-    pc = cfg.model.perceptron
-    split = pmod.stratified_split(y, list(pc.split), int(pc.seed))
-    res = pmod.train_perceptron(X[split.learn], y[split.learn], X[split.val], y[split.val], pc,
-                                ctx.classes.classes, tuple(cols))
+    res, n_windows = _fit_set(train, cfg, name, ctx.classes.classes)
     classifier = {"kind": "linear", "features": "raw", "mean": res.scaler.mean.tolist(),
                   "scale": res.scaler.scale.tolist(), "weight": res.weight.tolist(),
                   "bias": res.bias.tolist(), "inputs": set_inputs(name)}
     c = dataclasses.replace(ctx, channels=set_channels(name))
     return document(f"fusion_{name}", c, classifier, quantifier,
-                    extra={"epochs": int(res.epochs), "train_windows": int(len(bal))})
+                    extra={"epochs": int(res.epochs), "train_windows": n_windows})
 
 
 def test_streams(cfg: Any, strain_streams: Sequence[Any], fs: float, window_s: float,

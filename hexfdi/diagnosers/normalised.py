@@ -30,9 +30,7 @@ class Normalised:
         pc = ctx.cfg.model.perceptron
         X, y = fitting.xy(table)
         F = base.transform(X, "normalised")
-        split = pmod.stratified_split(y, list(pc.split), int(pc.seed))
-        res = pmod.train_perceptron(F[split.learn], y[split.learn], F[split.val], y[split.val],
-                                    pc, ctx.classes.classes, ctx.channels)
+        res, split = pmod.train_on_split(F, y, pc, ctx.classes.classes, ctx.channels)
         acc = float(np.mean(pmod.predict_labels(res, F[split.test]) == y[split.test]))
         clf = {"kind": "linear", "features": "normalised", "mean": res.scaler.mean.tolist(),
                "scale": res.scaler.scale.tolist(), "weight": res.weight.tolist(),

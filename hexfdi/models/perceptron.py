@@ -144,6 +144,17 @@ def train_perceptron(X_learn: Any, y_learn: Any, X_val: Any, y_val: Any, cfg: An
         torch.set_num_threads(threads_before)
 
 
+def train_on_split(X: Any, y: Any, cfg: Any, classes: Sequence[int] = CLASSES,
+                   channels: Sequence[str] = ()) -> tuple[TrainResult, Split]:
+    """Table 2's recipe on one table: the stratified learn/validation/test split of ``cfg.split``
+    (seed ``cfg.seed``), then :func:`train_perceptron` on learn with early stopping on
+    validation; the split is returned for scoring on its test part."""
+    split = stratified_split(y, list(cfg.split), int(cfg.seed))
+    res = train_perceptron(X[split.learn], y[split.learn], X[split.val], y[split.val], cfg,
+                           classes, channels)
+    return res, split
+
+
 def _train(X_learn: Any, y_learn: Any, X_val: Any, y_val: Any, cfg: Any,
            classes: Sequence[int], channels: Sequence[str]) -> TrainResult:
     optimizer = str(_get(cfg, "optimizer", "lbfgs"))

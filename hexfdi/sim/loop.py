@@ -416,13 +416,12 @@ def run_loop(run, vehicle, rotor_arrays, control, booms, dist, out_rec, out_full
         for a in range(3):
             va = y[6 + a] - (C[a, 0] * ge[0] + C[a, 1] * ge[1] + C[a, 2] * ge[2])
             V2 += va * va
-        V = math.sqrt(V2)
-        if n_turb == 1 and n_hold == 1:
-            atmosphere.dryden_step(x_turb, V, dt, dist.turb, dist.noise[j + 1], x_turb, turb6)
-        elif (j + 1) % n_hold == 0:  # on the noise grid, V held; turb6 then held n_hold steps
+        # on the noise grid (LO_N_TURB, LO_TURB_HOLD): V held over the grid step, turb6 held
+        # n_hold integrator steps; n_turb = n_hold = 1 is one step of dt and row j + 1
+        if (j + 1) % n_hold == 0:
             k0 = ((j + 1) // n_hold - 1) * n_turb
             for m in range(n_turb):
-                atmosphere.dryden_step(x_turb, V, dt * n_hold / n_turb, dist.turb,
+                atmosphere.dryden_step(x_turb, math.sqrt(V2), dt * n_hold / n_turb, dist.turb,
                                        dist.noise[k0 + m + 1], x_turb, turb6)
         # ---- divergence ---------------------------------------------------------------------
         for k in range(n_y):
