@@ -10,6 +10,7 @@ dataset scan of the folder skips unfinished files (pyarrow ignores names startin
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -55,6 +56,7 @@ _UNIT_RULES: tuple[tuple[str, str], ...] = (
 _UNIT_PATTERNS = tuple((re.compile(p + r"\Z"), u) for p, u in _UNIT_RULES)
 
 
+@functools.lru_cache(maxsize=4096)
 def column_unit(name: str) -> str:
     """SI unit of a record column from its name ('1' = dimensionless, '' = unknown/label)."""
     for pattern, unit in _UNIT_PATTERNS:
@@ -95,13 +97,17 @@ def to_table(df: pd.DataFrame, scenario: Mapping[str, Any], config: Any) -> pa.T
     """The Arrow table of a record: dtypes of the contract and hexfdi metadata merged in."""
     if TIME_COLUMN not in df.columns:
         raise ValueError(f"record: column '{TIME_COLUMN}' is missing (columns: {list(df.columns)})")
+    dtypes = df.dtypes.to_dict()  # once: each df[c] builds a Series
     casts: dict[str, Any] = {TIME_COLUMN: np.float64}
-    for c in df.columns:
-        if c != TIME_COLUMN and pd.api.types.is_float_dtype(df[c].dtype):
+    for c, dt in dtypes.items():
+        if c != TIME_COLUMN and pd.api.types.is_float_dtype(dt):
             casts[c] = np.float32
-    casts = {c: d for c, d in casts.items() if df[c].dtype != d}
+    casts = {c: d for c, d in casts.items() if dtypes[c] != d}
     if casts:
-        df = df.astype(casts)
+        # one frame built from the cast columns: the same table as df.astype(casts), without
+        # its per-column Series (a third of writing a record)
+        df = pd.DataFrame({c: df[c].to_numpy(casts[c]) if c in casts else df[c]
+                           for c in df.columns}, index=df.index)
     tbl = pa.Table.from_pandas(df, preserve_index=False)
     sid = scenario.get("id")
     if sid is not None and ID_COLUMN not in tbl.column_names:

@@ -14,6 +14,8 @@ from collections import Counter
 
 import pandas as pd
 import pytest
+from omegaconf import OmegaConf
+from omegaconf.errors import ValidationError
 
 from hexfdi.config import ConfigError, compose, config_hash, to_dict
 from hexfdi.scenarios import (
@@ -176,6 +178,21 @@ def test_composer_equals_compose_and_study_overrides_win(table1, composer):
     gust = next(x for x in table1 if x.kind == "gust")
     cfg = composer(gust.overrides() + study)
     assert cfg.sim.gust.magnitude == 10.0 and cfg.sim.turbulence.level == "light"
+
+
+def test_composer_configs_are_typed_read_only_and_independent_copies(table1, composer):
+    # the base is unpickled per configuration: the same typed tree as compose's, never shared
+    s = next(x for x in table1 if x.kind == "fault")
+    a, b, ref = composer(s.overrides()), composer(s.overrides()), compose(s.overrides())
+    for node in ("sim", "sim.fault", "sim.flight", "model", "features"):
+        assert OmegaConf.get_type(OmegaConf.select(a, node)) is OmegaConf.get_type(
+            OmegaConf.select(ref, node)), node
+    assert OmegaConf.is_readonly(a) and a.sim is not b.sim
+    OmegaConf.set_readonly(b, False)
+    b.sim.flight.speed = 5.0
+    assert a.sim.flight.speed == ref.sim.flight.speed != 5.0
+    with pytest.raises(ValidationError):  # a typed float field still refuses a string
+        b.sim.flight.speed = "fast"
 
 
 def test_composer_reports_bad_values_as_config_errors(composer):

@@ -12,7 +12,7 @@ import hashlib
 import json
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from hexfdi.config.schema import SimConfig
 
@@ -69,9 +69,9 @@ def _hash_view(sim: Any) -> Any:
 def config_hash(cfg: DictConfig | dict, section: str | None = None) -> str:
     """sha1 of the resolved, key-sorted JSON of the config (or of one section of it); the sim
     fields of ``HASH_NEUTRAL_SIM_FIELDS`` are left out while they hold their old values."""
-    d = to_dict(cfg) if isinstance(cfg, DictConfig) else cfg
-    if section:
-        d = d[section]
+    d = cfg[section] if section else cfg  # of one section, only its own nodes are converted
+    if isinstance(d, (DictConfig, ListConfig)):
+        d = OmegaConf.to_container(d, resolve=True, throw_on_missing=False)
     if section == "sim":
         d = _hash_view(d)
     elif section is None and isinstance(d, dict) and "sim" in d:

@@ -95,6 +95,41 @@ def _missing(node: Any, name: str) -> bool:
     return getattr(node, name) == "???"
 
 
+class _Plain(dict):
+    """A read-only attribute view of a plain config tree (``OmegaConf.to_container`` output):
+    ``node.key`` and ``node["key"]`` as on the DictConfig, with a missing value read as
+    ``"???"`` (:func:`_missing`). The checks walk this view, not the DictConfig: OmegaConf's
+    node access made validation about a third of composing a configuration (docs/timings.md),
+    and the values, hence every message, are the same."""
+
+    __slots__ = ()
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return _plain(dict.__getitem__(self, name))
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def __getitem__(self, name: str) -> Any:
+        return _plain(dict.__getitem__(self, name))
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, dict):
+        return x if isinstance(x, _Plain) else _Plain(x)
+    if isinstance(x, list):
+        return [_plain(v) for v in x]
+    return x
+
+
+def plain_view(cfg: Any) -> Any:
+    """What the checks walk: a DictConfig (or ListConfig) as a :class:`_Plain` tree, resolved;
+    anything else (a dataclass instance) as it is."""
+    if OmegaConf.is_config(cfg):
+        return _plain(OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False))
+    return cfg
+
+
 def _unit(meta: Any) -> str:
     unit, note = meta.get("unit", ""), meta.get("note", "")
     return f"{unit} ({note})" if unit and note else (unit or (f"({note})" if note else ""))
@@ -169,6 +204,7 @@ def validate_sim(sim: Any, prefix: str = "sim") -> None:
     or gust group are a property of the overrides, not of the tree: :func:`check_unselected`.
     ``sim`` is a composed DictConfig section or a :class:`SimConfig` instance."""
     p = prefix
+    sim = plain_view(sim)
     check_fields(sim, SimConfig, p)
 
     v = sim.vehicle
@@ -308,8 +344,9 @@ def validate(cfg: DictConfig) -> None:
 
     from hexfdi.names import check_name
 
+    cfg = plain_view(cfg)
     check_name("study", cfg.study)
-    if not OmegaConf.is_missing(cfg.grid, "name"):
+    if not _missing(cfg.grid, "name"):
         check_name("grid.name", cfg.grid.name)
     validate_sim(cfg.sim)
     for f in dataclasses.fields(Config):

@@ -98,13 +98,24 @@ def _as_sim(cfg) -> tuple[SimConfig, str | None]:
     return sim, sid
 
 
-def _frame(t: np.ndarray, rows: np.ndarray, columns: list[str]) -> pd.DataFrame:
-    data = {"t": t.astype(np.float64)}
-    for k, name in enumerate(columns):
-        data[name] = rows[:, k]
-    df = pd.DataFrame(data)
-    df["fault_active"] = df["fault_active"] > 0.5
-    return df
+def _columns(rows: np.ndarray, columns: list[str],
+             tare: tuple[np.ndarray, np.ndarray] | None) -> dict[str, np.ndarray]:
+    """The output columns of ``rows`` by name, the ground tare subtracted from the root
+    strains (columns are views of ``rows`` unless tared)."""
+    data = {name: rows[:, k] for k, name in enumerate(columns)}
+    if tare is not None:
+        for i in range(len(tare[0])):
+            data[f"strain_out_{i + 1}"] = data[f"strain_out_{i + 1}"] - tare[0][i]
+            data[f"strain_in_{i + 1}"] = data[f"strain_in_{i + 1}"] - tare[1][i]
+    return data
+
+
+def _frame(t: np.ndarray, data: dict[str, np.ndarray]) -> pd.DataFrame:
+    """The record's frame, built once from finished columns (a column assigned to a
+    DataFrame one by one costs more than the rest of the post-processing together)."""
+    out = {"t": t.astype(np.float64), **data}
+    out["fault_active"] = np.asarray(data["fault_active"]) > 0.5
+    return pd.DataFrame(out)
 
 
 def ground_tare_strain(mp: pack.ModelPack) -> tuple[np.ndarray, np.ndarray]:
@@ -119,12 +130,6 @@ def ground_tare_strain(mp: pack.ModelPack) -> tuple[np.ndarray, np.ndarray]:
     eps_out, eps_in = np.zeros(n_b), np.zeros(n_b)
     boom.root_strain(x, mp.boom_modal, eps_out, eps_in)
     return eps_out, eps_in
-
-
-def _subtract_tare(df: pd.DataFrame, tare: tuple[np.ndarray, np.ndarray]) -> None:
-    for i in range(len(tare[0])):
-        df[f"strain_out_{i + 1}"] -= tare[0][i]
-        df[f"strain_in_{i + 1}"] -= tare[1][i]
 
 
 def _first_lost_sample(rec: np.ndarray, altitude: float, cols: list[str]):
@@ -186,21 +191,16 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None,
         full = None if full is None else full[:n_keep * n_block + 1]
         status = str(lost)
     t = np.arange(1, rec.shape[0] + 1) / fs
-    truth = _frame(t, rec, cols)
     tare = ground_tare_strain(mp) if sim.sensors.tare else None
-    if tare is not None:
-        _subtract_tare(truth, tare)
+    data = _columns(rec, cols, tare)
     seed = int(scenario_seed_sequence(int(sim.seed), sid, "sensors").generate_state(1)[0])
     sensed = cols[:state.n_sensor_outputs(mp.n_rotors)]
-    noisy = apply_sensor_errors({c: truth[c].to_numpy() for c in sensed},
-                                SensorParams.from_config(sim.sensors), seed)
-    for c, v in noisy.items():
-        truth[c] = v
+    data.update(apply_sensor_errors({c: data[c] for c in sensed},
+                                    SensorParams.from_config(sim.sensors), seed))
+    truth = _frame(t, data)
     full_df = None
     if full is not None:
-        full_df = _frame(np.arange(full.shape[0]) * mp.dt, full, cols)
-        if tare is not None:
-            _subtract_tare(full_df, tare)
+        full_df = _frame(np.arange(full.shape[0]) * mp.dt, _columns(full, cols, tare))
     return SimResult(truth, full_df, mp, status)
 
 

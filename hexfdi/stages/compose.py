@@ -11,7 +11,7 @@ workflow's parse-time checks (workflow/rules/common.smk) use it; the domain modu
 
 from __future__ import annotations
 
-import copy
+import pickle
 from collections.abc import Sequence
 
 from omegaconf import DictConfig
@@ -26,18 +26,21 @@ class Composer:
     selections; the value overrides are then applied to a copy with Hydra's own rules
     (``ConfigLoaderImpl``), which is what Hydra does after that pass too. Overrides Hydra treats
     specially (package or delete syntax on groups, ``hydra.*``) fall back to a full compose.
+    The base is kept pickled and each configuration unpickles its own copy: the same tree as
+    ``copy.deepcopy`` (node types, flags, parents), about 3× faster (docs/timings.md).
     """
 
     def __init__(self) -> None:
         from hydra.core.override_parser.overrides_parser import OverridesParser
 
         self._parser = OverridesParser.create()
-        self._bases: dict[tuple[str, ...], DictConfig] = {}
+        self._bases: dict[tuple[str, ...], bytes] = {}
 
     def _is_group(self, key: str) -> bool:
         return (CONF_DIR / key).is_dir()
 
     def _base(self, groups: tuple[str, ...]) -> DictConfig:
+        """A fresh copy of the composed base of these group selections."""
         if groups not in self._bases:
             from hydra import compose as hydra_compose
             from hydra import initialize_config_dir
@@ -46,8 +49,9 @@ class Composer:
 
             register_schemas()  # hexfdi.config registers them only when Hydra composes
             with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-                self._bases[groups] = hydra_compose(config_name="config", overrides=list(groups))
-        return self._bases[groups]
+                base = hydra_compose(config_name="config", overrides=list(groups))
+            self._bases[groups] = pickle.dumps(base, protocol=pickle.HIGHEST_PROTOCOL)
+        return pickle.loads(self._bases[groups])
 
     def __call__(self, overrides: Sequence[str], validate_config: bool = True) -> DictConfig:
         from hydra._internal.config_loader_impl import ConfigLoaderImpl
@@ -71,7 +75,7 @@ class Composer:
                     values.append(o)
             # last selection of a group wins, as in Hydra's defaults list
             last = {o.key_or_group: o.input_line for o in groups}
-            cfg = copy.deepcopy(self._base(tuple(sorted(last.values()))))
+            cfg = self._base(tuple(sorted(last.values())))
             ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         except (HydraException, OmegaConfBaseException) as e:
             raise ConfigError(_one_line(e)) from None
