@@ -141,7 +141,7 @@ def annotate(decisions: pd.DataFrame, meta: Mapping[str, Any]) -> pd.DataFrame:
         in_interval = quantified & (d_low <= true_d) & (true_d <= d_high)
     err = np.where(quantified, np.abs(d_hat - true_d) * 100.0, np.nan)
     width = np.where(quantified, (d_high - d_low) * 100.0, np.nan)
-    out = pd.DataFrame({
+    cols: dict[str, Any] = {
         "scenario_id": str(meta.get("id", "")),
         "t": t, "label": label, "flag": flag,
         "true_label": true_label,
@@ -160,14 +160,13 @@ def annotate(decisions: pd.DataFrame, meta: Mapping[str, Any]) -> pd.DataFrame:
         "detection_time": round(t_det - onset, 9) if detected else math.nan,
         "detected": detected if rotor else False,
         "fault_record": rotor != 0,
-    })
-    for key in META_KEYS:
-        if key in meta:
-            out[key] = meta[key]
+    }
+    # one frame from all columns (a scalar column assigned after costs more than the scoring)
+    cols.update({key: meta[key] for key in META_KEYS if key in meta})
     # the report groups by the scenario's own label ("modeled"/"unmodeled"); the decision's class
     # is already called ``label``, so the scenario's goes under ``group``
-    out["group"] = str(meta.get("label", "") or "")
-    return out
+    cols["group"] = str(meta.get("label", "") or "")
+    return pd.DataFrame(cols)
 
 
 def _pct(num: float, den: float) -> float:

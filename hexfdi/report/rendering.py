@@ -21,7 +21,9 @@ import pandas as pd
 
 from hexfdi.report import table4 as t4
 
-FIGURE_FORMATS: tuple[tuple[str, dict[str, Any]], ...] = (("png", {"dpi": 150}), ("pdf", {}))
+# the PDF without a creation date, so a figure drawn twice is the same file
+FIGURE_FORMATS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("png", {"dpi": 150}), ("pdf", {"metadata": {"CreationDate": None}}))
 
 
 @dataclass

@@ -29,8 +29,9 @@ from __future__ import annotations
 import json
 import logging
 import os
+import pickle
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -188,6 +189,46 @@ def figure_saver(report_dir: Path) -> catalogue.Save:
     return save
 
 
+def in_child(fn: Callable[[], Any]) -> Callable[[], Any]:
+    """Start ``fn()`` in a forked child process and return a function that waits for it and
+    returns its (pickled) result, or raises its error as a RuntimeError naming it. Without
+    ``os.fork`` (Windows), or with ``HEXFDI_REPORT_PROCESSES=1``, ``fn`` runs here, at once.
+    The child writes its own files (atomically, as the parent would) and leaves by
+    ``os._exit``, so nothing of the parent's runs twice."""
+    if not hasattr(os, "fork") or os.environ.get("HEXFDI_REPORT_PROCESSES") == "1":
+        result = fn()
+        return lambda: result
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child
+        status = 0
+        try:
+            os.close(r)
+            try:
+                payload = pickle.dumps((True, fn()))
+            except BaseException as e:  # noqa: BLE001 - reported to the parent, which raises
+                payload, status = pickle.dumps((False, f"{type(e).__name__}: {e}")), 1
+            with os.fdopen(w, "wb") as fh:
+                fh.write(payload)
+        finally:
+            os._exit(status)
+    os.close(w)
+
+    def wait() -> Any:
+        with os.fdopen(r, "rb") as fh:
+            data = fh.read()
+        _, code = os.waitpid(pid, 0)
+        if not data:
+            raise RuntimeError(f"report: the figure process ended without a result "
+                               f"(wait status {code})")
+        ok, value = pickle.loads(data)
+        if not ok:
+            raise RuntimeError(f"report: drawing in the figure process failed: {value}")
+        return value
+
+    return wait
+
+
 def run(cfg: Any) -> int:
     """``hexfdi report``: Table 4, figures, README for the study named by ``cfg.study``."""
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
@@ -210,11 +251,13 @@ def run(cfg: Any) -> int:
     window, stride = float(cfg.features.window), float(cfg.features.stride)
     by_id = {s.id: s for s in scored.scenarios}
     save = figure_saver(out)
-    figs = catalogue.paper_figures(study, by_id, save, window, stride)
-    figs += catalogue.summary_figures(scored, save)
+    # the paper's figures in a second process while this one draws the rest: the report is the
+    # study's last job, alone on the machine, and drawing is most of it (docs/timings.md)
+    paper = in_child(lambda: catalogue.paper_figures(study, by_id, save, window, stride))
+    summary = catalogue.summary_figures(scored, save)
     analysis_md, diag = analysis(study, table, scored, save, window, stride,
                                  lost=lost_vehicles(study, paths.sim_dir))
-    figs += diag
+    figs = paper() + summary + diag
     _write_text(fig_dir / "captions.json", rd.captions_json(figs))
     seconds = time.perf_counter() - t0
     command = f"hexfdi report study={cfg.study}"

@@ -357,3 +357,29 @@ def test_readme_shows_tables_2_and_3_beside_the_paper(tmp_path):
     assert "| rotor 1 | 0.98 | 0.986 | 3.73 | 4.01 |" in readme
     assert "| rotor 6 | 0.97 | 0.982 | 5.49 | 4.40 |" in readme
     assert "does not exist" in training.to_markdown(None)
+
+
+def test_figures_drawn_in_a_second_process_equal_those_drawn_in_one(tiny, monkeypatch):
+    # the paper's figures come from a forked child; with HEXFDI_REPORT_PROCESSES=1 all are drawn
+    # in this process: every table, caption and figure file (PNG and PDF) is the same
+    out = tiny / "reports" / "tiny"
+
+    def files():
+        return {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*"))
+                if p.is_file() and p.name != "README.md"}
+
+    assert stage.run(_cfg(tiny)) == 0
+    forked = files()
+    monkeypatch.setenv("HEXFDI_REPORT_PROCESSES", "1")
+    assert stage.run(_cfg(tiny)) == 0
+    assert files() == forked and "figures/fig05_healthy_strains.pdf" in forked
+
+
+def test_a_failure_in_the_figure_process_is_raised_with_its_message():
+    def boom():
+        raise ValueError("no scenario for Fig. 7")
+
+    wait = stage.in_child(boom)
+    with pytest.raises(RuntimeError, match="figure process failed: ValueError: no scenario"):
+        wait()
+    assert stage.in_child(lambda: [1, "a"])() == [1, "a"]
