@@ -9,7 +9,7 @@ seed derived from ``sha256(grid.seed, id)``, so any scenario can be regenerated 
 scenario; the study's own overrides (``grid.overrides``) are appended after them so they win.
 
 Pure functions of the grid and of a composed configuration: composing the scenarios' configs
-(:class:`hexfdi.stages.compose.Composer`), writing the index (:mod:`hexfdi.stages.scenarios`) and
+(:func:`hexfdi.config.compose`), writing the index (:mod:`hexfdi.stages.scenarios`) and
 running a stage over a batch of scenarios (:mod:`hexfdi.stages.batch`) are the stages' part.
 """
 

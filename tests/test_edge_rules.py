@@ -93,7 +93,7 @@ def test_the_exempted_studies_still_need_their_exemption(rel):
 
 def test_the_stages_exist_for_what_left_the_domain_modules():
     stages = {p.name for p in (PACKAGE / "stages").glob("*.py")}
-    assert {"report.py", "scenarios.py", "batch.py", "compose.py", "bundles.py",
+    assert {"report.py", "scenarios.py", "batch.py", "bundles.py",
             "readers.py", "features.py", "train.py"} <= stages
     assert not (PACKAGE / "monitor" / "readers.py").exists()
 

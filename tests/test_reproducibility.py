@@ -205,9 +205,8 @@ def test_a_layout_other_than_the_hexacopters_enters_the_config_hash():
 def test_the_store_key_of_a_table1_record_is_the_one_main_computes():
     from hexfdi.config import compose, config_hash, normalise_overrides
     from hexfdi.scenarios import expand_grid, record_key
-    from hexfdi.stages.compose import Composer
 
     s = {s.id: s for s in expand_grid(compose(TABLE1_STUDY).grid)}["test-fault-r6-d100-v4-m2"]
     combo = tuple(o for o in normalise_overrides(s.overrides()) if o.startswith("sim/"))
-    base = config_hash(Composer()([*combo, *TABLE1_STUDY]), "sim")  # workflow common.smk
+    base = config_hash(compose([*combo, *TABLE1_STUDY]), "sim")  # workflow common.smk
     assert record_key(s, base, TABLE1_STUDY) == MAIN_R6_D100_KEY

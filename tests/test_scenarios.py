@@ -1,4 +1,4 @@
-"""hexfdi.scenarios: the Table 1 grid, ids, seeds, overrides, metadata; hexfdi.stages.compose
+"""hexfdi.scenarios: the Table 1 grid, ids, seeds, overrides, metadata; hexfdi.config.compose
 (fast composition) and hexfdi.stages.scenarios (the index stage)."""
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from hexfdi.scenarios import (
     scenario_metadata,
     scenario_overrides,
 )
-from hexfdi.stages.compose import Composer
 from hexfdi.stages.scenarios import index_frame, run
 
 
@@ -43,7 +42,14 @@ def smoke():
 
 @pytest.fixture(scope="module")
 def composer():
-    return Composer()
+    return compose  # what the index and the batch jobs compose with
+
+
+def _whole_hydra_compose(ovs):
+    from hexfdi.config import composition
+
+    return composition.finish_config(
+        composition._hydra_compose(composition.normalise_overrides(ovs)))
 
 
 def test_table1_has_752_scenarios_198_train_554_test_22680_seconds(table1):
@@ -170,20 +176,21 @@ def test_metadata_of_healthy_gust_and_fault_configs():
     json.dumps(f)  # plain JSON types
 
 
-def test_composer_equals_compose_and_study_overrides_win(table1, composer):
+def test_scenario_configs_equal_a_whole_hydra_compose_and_study_overrides_win(table1, composer):
     study = ["study=v", "sim.gust.magnitude=10", "sim.turbulence=light"]
     for s in table1[::97]:
         ovs = s.overrides() + study
-        assert to_dict(composer(ovs)) == to_dict(compose(ovs))
+        assert to_dict(composer(ovs)) == to_dict(_whole_hydra_compose(ovs))
     gust = next(x for x in table1 if x.kind == "gust")
     cfg = composer(gust.overrides() + study)
     assert cfg.sim.gust.magnitude == 10.0 and cfg.sim.turbulence.level == "light"
 
 
-def test_composer_configs_are_typed_read_only_and_independent_copies(table1, composer):
-    # the base is unpickled per configuration: the same typed tree as compose's, never shared
+def test_scenario_configs_are_typed_read_only_and_independent_copies(table1, composer):
+    # the base is unpickled per configuration: the same typed tree as Hydra's, never shared
     s = next(x for x in table1 if x.kind == "fault")
-    a, b, ref = composer(s.overrides()), composer(s.overrides()), compose(s.overrides())
+    a, b = composer(s.overrides()), composer(s.overrides())
+    ref = _whole_hydra_compose(s.overrides())
     for node in ("sim", "sim.fault", "sim.flight", "model", "features"):
         assert OmegaConf.get_type(OmegaConf.select(a, node)) is OmegaConf.get_type(
             OmegaConf.select(ref, node)), node
@@ -248,7 +255,7 @@ def test_batches_cover_each_scenario_once_and_never_mix_phases(table1, smoke):
 def test_index_rows_equal_record_metadata(tmp_path, smoke, composer):
     cfg = compose(["grid=smoke", "study=s", f"paths.results={tmp_path}",
                    "grid.overrides=[\"sim.gust.magnitude=7\"]"])
-    df = index_frame(cfg, composer)
+    df = index_frame(cfg)
     assert len(df) == len(smoke) and df["id"].is_unique
     row = df.set_index("id").loc["test-gust-g5-pz-v6.5-m3.5"]
     s = next(x for x in smoke if x.id == "test-gust-g5-pz-v6.5-m3.5")

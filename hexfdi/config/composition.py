@@ -25,7 +25,6 @@ of group selections costs what Hydra costs (``--cfg, first`` in that benchmark: 
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import hashlib
 import json
@@ -152,7 +151,7 @@ def compose(overrides: Sequence[str] = (), validate_config: bool = True) -> Dict
                 cfg = _hydra_compose(ovs)
             else:
                 groups, values = split
-                cfg = copy.deepcopy(_base_config(groups))
+                cfg = _base_copy(groups)
                 ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         except (HydraException, OmegaConfBaseException) as e:
             raise ConfigError(_one_line(e)) from None
@@ -229,11 +228,10 @@ def _compose_plain(overrides: Sequence[str]) -> DictConfig | None:
         return None
     groups, values = plain
     try:
-        base = _base_config(groups)
+        cfg = _base_copy(groups)
     except Exception:  # a Hydra error composing the selections: the Hydra path reports it
         return None
     try:
-        cfg = copy.deepcopy(base)
         for key, value in values:
             OmegaConf.update(cfg, key, value, merge=True)
     except (OmegaConfBaseException, ValueError, KeyError, TypeError, AttributeError):
@@ -275,13 +273,20 @@ def _split_overrides(overrides: Sequence[str]) -> tuple[tuple[str, ...], list[An
     return tuple(sorted(groups.values())), values
 
 
-_BASES: dict[tuple[str, ...], DictConfig] = {}  # this process's composed base trees
+_BASES: dict[tuple[str, ...], bytes] = {}  # this process's composed base trees, pickled
 
 
-def _base_config(groups: tuple[str, ...]) -> DictConfig:
-    """The tree Hydra composes for the group selections ``groups`` alone (not to be mutated).
+def _base_copy(groups: tuple[str, ...]) -> DictConfig:
+    """A fresh, mutable copy of the base tree of ``groups`` (:func:`_base_config`), unpickled:
+    the same typed tree as ``copy.deepcopy`` gives (node types, flags, parents) in about a
+    third of its time (docs/timings.md)."""
+    return pickle.loads(_base_config(groups))
 
-    Kept in this process and pickled to ``$HEXFDI_CACHE/compose/<key>.pkl`` (default
+
+def _base_config(groups: tuple[str, ...]) -> bytes:
+    """The tree Hydra composes for the group selections ``groups`` alone, pickled.
+
+    Kept in this process and written to ``$HEXFDI_CACHE/compose/<key>.pkl`` (default
     ~/.cache/hexfdi, beside the controller design cache), the key hashing what the tree depends
     on: every ``conf/**/*.yaml`` (path and bytes), the schema module's source, the hydra
     (its ``__init__.py``), omegaconf and Python versions, and ``groups``. An unreadable cache
@@ -291,23 +296,23 @@ def _base_config(groups: tuple[str, ...]) -> DictConfig:
     if groups in _BASES:
         return _BASES[groups]
     path = _compose_cache_dir() / f"{_compose_key(groups)}.pkl"
-    cfg = None
     try:
-        with open(path, "rb") as f:
-            cfg = pickle.load(f)
+        data = path.read_bytes()
+        if not isinstance(pickle.loads(data), DictConfig):
+            data = None
     except Exception:  # absent, truncated or from an incompatible library: compose anew
-        cfg = None
-    if not isinstance(cfg, DictConfig):
-        cfg = _hydra_compose(groups)
+        data = None
+    if data is None:
+        data = pickle.dumps(_hydra_compose(groups), protocol=pickle.HIGHEST_PROTOCOL)
         try:
             from hexfdi.atomic import atomic_path
 
             with atomic_path(path) as tmp:
-                tmp.write_bytes(pickle.dumps(cfg, protocol=pickle.HIGHEST_PROTOCOL))
+                tmp.write_bytes(data)
         except OSError:
             pass  # a read-only cache folder: the next process composes again
-    _BASES[groups] = cfg
-    return cfg
+    _BASES[groups] = data
+    return data
 
 
 def _compose_cache_dir() -> Path:

@@ -16,9 +16,8 @@ from typing import Any
 from omegaconf import DictConfig
 
 from hexfdi.cli import STAGES
-from hexfdi.config import ConfigError
+from hexfdi.config import ConfigError, compose
 from hexfdi.names import prepare_outputs
-from hexfdi.stages.compose import Composer
 
 
 def stage_function(stage: str) -> Callable[[DictConfig], Any]:
@@ -39,13 +38,12 @@ def run_batch(stage: str, items: Sequence[Sequence[str]], log: Any = None) -> li
     log = log or sys.stderr
     t0 = time.perf_counter()
     fn = stage_function(stage)
-    composer = Composer()
     t_import = time.perf_counter() - t0
     print(f"[{stage}] {len(items)} items; import {t_import:.2f} s", file=log, flush=True)
     stats = []
     for k, ovs in enumerate(items):
         t1 = time.perf_counter()
-        cfg = composer(ovs)
+        cfg = compose(ovs)
         prepare_outputs(cfg, stage)  # outputs under results/ or reports/; stale temps swept
         t2 = time.perf_counter()
         rc = fn(cfg)

@@ -13,6 +13,7 @@ import time
 
 from omegaconf import DictConfig, OmegaConf
 
+from hexfdi.config import compose
 from hexfdi.io import write_table_atomic
 from hexfdi.scenarios import (
     METADATA_KEYS,
@@ -21,10 +22,9 @@ from hexfdi.scenarios import (
     scenario_metadata,
     scenario_overrides,
 )
-from hexfdi.stages.compose import Composer
 
 
-def index_frame(cfg: DictConfig, composer: Composer | None = None):
+def index_frame(cfg: DictConfig):
     """The scenario index of ``cfg``'s study: one row of record metadata per scenario.
 
     Each scenario is composed exactly as its simulation job composes it (its overrides, then
@@ -32,12 +32,11 @@ def index_frame(cfg: DictConfig, composer: Composer | None = None):
     """
     import pandas as pd
 
-    composer = composer or Composer()
     study = list(cfg.grid.overrides)
     rows = []
     for s in expand_grid(cfg.grid):
         ovs = scenario_overrides(s, study)
-        meta = scenario_metadata(composer(ovs))
+        meta = scenario_metadata(compose(ovs))
         meta["block"] = s.block
         meta["file"] = f"{cfg.paths.sim_dir}/{s.id}.parquet"
         # the scenario's own overrides: `hexfdi simulate <these> <study's> paths.output=...`

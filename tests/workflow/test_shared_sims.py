@@ -137,11 +137,10 @@ def _old_record(path: Path, config_hash: str) -> None:
 @pytest.mark.slow  # ~50 s each of real Snakemake runs: the default suite stays under 15 min
 def test_adopt_records_moves_a_studys_own_records_into_the_store(tmp_path):
     from hexfdi.config import config_hash
-    from hexfdi.stages.compose import Composer
 
     grid = expand_grid(compose(["grid=smoke"]).grid)
     study = ["study=old", "grid=smoke", "sim.on_divergence=truncate"]
-    composer = Composer()
+    composer = compose
     stale = grid[0].id
     for s in grid:
         h = config_hash(composer([*s.overrides(), *study]), "sim")
@@ -171,12 +170,11 @@ def test_adopt_from_hard_links_another_studys_records_of_an_equal_config(tmp_pat
     (the same bytes, no copy), and only the batch of the stale record is left to simulate."""
     from hexfdi.config import config_hash
     from hexfdi.scenarios import record_key
-    from hexfdi.stages.compose import Composer
 
     grid = expand_grid(compose(["grid=smoke"]).grid)
     donor = ["study=v", "grid=smoke", "sim.on_divergence=truncate", "sim.boom.tip_loads=thrust"]
     mine = ["study=new", "grid=smoke", "sim.on_divergence=truncate"]
-    composer = Composer()
+    composer = compose
     stale = grid[0].id
     for s in grid:
         h = config_hash(composer([*s.overrides(), *donor]), "sim")

@@ -27,7 +27,6 @@ from hexfdi.scenarios import (  # noqa: E402
     expand_grid,
     record_key,
 )
-from hexfdi.stages.compose import Composer  # noqa: E402
 
 # ------------------------------------------------------------------ Snakemake-level config
 # Only run-time switches live here; every scientific parameter is in conf/ (Hydra).
@@ -187,7 +186,7 @@ def adopt_records():
         src = link if own else Path(f"{P.results}/{donor}/sim/{s.id}.parquet") if donor else None
         if src is None or not src.is_file():
             continue
-        want = config_hash(_COMPOSER([*s.overrides(), *STUDY_OVERRIDES]), "sim")
+        want = config_hash(compose([*s.overrides(), *STUDY_OVERRIDES]), "sim")
         try:
             got = read_scenario_meta(src).get("config_hash")
         except (OSError, ValueError):
@@ -308,15 +307,12 @@ def _section_hash(*sections):
 
 CODE = {
     "simulate": _code_hash("sim", "stages/simulate.py", "io.py"),
-    "scenarios": _code_hash("scenarios.py", "stages/scenarios.py", "stages/compose.py"),
+    "scenarios": _code_hash("scenarios.py", "stages/scenarios.py", "config"),
     "features": _code_hash("features.py", "stages/features.py", "io.py"),
     "train": _code_hash("train.py", "stages/train.py", "models", "diagnosers", "tracking.py"),
     "monitor": _code_hash("monitor", "features.py", "models", "diagnosers", "io.py"),
     "report": _code_hash("report", "stages/report.py", "monitor", "diagnosers", "tracking.py"),
 }
-
-_COMPOSER = Composer()
-
 
 def _combo(s):
     """The group selections of a scenario: the part of its config not set by its values
@@ -329,7 +325,7 @@ def _check_block_overrides():
     a parse-time error naming the block instead of a failed simulate job later."""
     for s in {s.block: s for s in SCENARIOS if s.block_overrides}.values():
         try:
-            _COMPOSER([*s.overrides(), *STUDY_OVERRIDES])
+            compose([*s.overrides(), *STUDY_OVERRIDES])
         except ConfigError as e:
             raise ValueError(f"hexfdi configuration: grid.blocks[{s.block}].overrides "
                              f"{list(s.block_overrides)}: {e}") from None
@@ -344,7 +340,7 @@ def sim_hash(s):
     (scenario values left at their defaults: those are in the override strings)."""
     key = _combo(s)
     if key not in _SIM_HASHES:
-        _SIM_HASHES[key] = config_hash(_COMPOSER([*key, *STUDY_OVERRIDES]), "sim")
+        _SIM_HASHES[key] = config_hash(compose([*key, *STUDY_OVERRIDES]), "sim")
     return _SIM_HASHES[key]
 
 
