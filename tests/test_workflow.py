@@ -66,8 +66,10 @@ def test_table1_dry_run_has_the_expected_jobs_per_rule(tmp_path):
     js = jobs(text)
     per_rule = Counter(family(r) for r, _ in js)
     table1 = expand_grid(compose(["grid=table1"]).grid)
-    n_sim_jobs = len(batches(table1, 1200.0))
-    n_mon_jobs = math.ceil(554 / 60)
+    # the workflow's defaults: sim_batch_seconds 2400, monitor_batch 140 (common.smk)
+    n_sim_jobs = len(batches(table1, 2400.0))
+    n_mon_jobs = math.ceil(554 / 140)
+    assert (n_sim_jobs, n_mon_jobs) == (12, 4)
     assert per_rule == {"scenarios": 1, "simulate": n_sim_jobs, "link": n_sim_jobs,
                         "mlflow_init": 1, "features": 1, "train": 1, "monitor": n_mon_jobs,
                         "report": 1, "all": 1}
@@ -96,6 +98,8 @@ def test_variant_study_writes_only_into_its_own_folder(tmp_path):
 
 
 def test_slurm_profile_dry_run_requests_resources(tmp_path):
+    pytest.importorskip("snakemake_executor_plugin_slurm",
+                        reason="the SLURM executor is the [slurm] extra (in [dev] too)")
     profile = ("--workflow-profile", str(REPO / "workflow/profiles/slurm"))
     text = dry(tmp_path, "grid=smoke", "slurm_account=hexfdi", "slurm_partition=batch",
                extra=profile)

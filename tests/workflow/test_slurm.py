@@ -31,6 +31,8 @@ def snakemake(workdir: Path, *args: str, timeout: float = 2400) -> subprocess.Co
 
 @pytest.fixture(scope="module")
 def cluster():
+    pytest.importorskip("snakemake_executor_plugin_slurm",
+                        reason="the SLURM executor is the [slurm] extra (in [dev] too)")
     if os.geteuid() != 0:
         pytest.skip("starting a SLURM cluster needs root")
     if not CLUSTER.exists():

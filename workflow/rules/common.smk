@@ -34,11 +34,13 @@ DEFAULTS = {
     "study": "default",  # results/<study>/, reports/<study>/
     "grid": "table1",  # conf/grid/<grid>.yaml
     "overrides": [],  # Hydra overrides of the study, appended after each scenario's own
-    # simulated seconds per simulate job (<= 0: one per job); each job pays ~2.8 s of start-up
-    # (interpreter, imports, Hydra's defaults pass, numba cache): at 600 s that was a quarter of
-    # the fast study's simulation CPU (docs/timings.md)
-    "sim_batch_seconds": 1200.0,
-    "monitor_batch": 60,  # records per monitor job (<= 0: one per job)
+    # simulated seconds per simulate job (<= 0: one per job); each job pays ~2.2 s of start-up
+    # (interpreter, imports, numba cache): at 600 s that was a quarter of the fast study's
+    # simulation CPU; 2,400 s gives 12 jobs for Table 1 (docs/timings.md)
+    "sim_batch_seconds": 2400.0,
+    # records per monitor job (<= 0: one per job); 140: Table 1's 554 test records in 4 jobs,
+    # which run after the simulations (their priority), two at a time
+    "monitor_batch": 140,
     "sim_wall_per_sim_s": 0.05,  # expected wall s per simulated s (SLURM runtime requests)
     "code_trigger": True,  # a change of a stage's hexfdi source reruns that stage's jobs
     # SLURM only: sbatch -A / -p of every cluster job ('' = the executor guesses the account

@@ -31,7 +31,11 @@ for _name, _group in SIM_BATCHES:
     rule:
         name:
             f"simulate_{_name}"
-        priority: 50 if _group[0].phase == "train" else 0
+        # training records first (features and train wait for them), then the test records,
+        # before any monitor job (priority 0): a monitor job fills a core only when no
+        # simulation is left to start, so the last simulations never run beside an idle core
+        # (docs/timings.md)
+        priority: 50 if _group[0].phase == "train" else 10
         output:
             # the shared store (common.smk, "Content-addressed simulations"); the file name
             # is the config, so params need not repeat it
@@ -63,6 +67,9 @@ for _name, _group in SIM_BATCHES:
         name:
             f"link_{_name}"
         localrule: True
+        # at once: a link job waiting behind the simulations (greedy selection by priority) held
+        # the features and train jobs until the last record (docs/timings.md)
+        priority: 100
         input:
             [store_path(s) for s in _group],
         output:

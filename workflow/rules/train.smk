@@ -3,7 +3,8 @@
 
 rule mlflow_init:
     # the one process that creates the study's MLflow experiment before any job logs to it
-    # (framework-conventions §3.4)
+    # (framework-conventions §3.4); early, so train never waits behind the test simulations
+    priority: 100
     output:
         MLFLOW_MARKER,
     params:
@@ -54,7 +55,10 @@ rule train:
         log_path("train", "model"),
     benchmark:
         bench_path("train", "model")
-    threads: 2
+    # one: the perceptron fits on one torch thread (hexfdi/models/perceptron.py) and the fit's
+    # results do not depend on the BLAS threads; two made a local run hold the job until both
+    # cores were free (the SLURM profile sets its own)
+    threads: 1
     resources:
         mem_mb=4000,
         runtime=60,
