@@ -354,6 +354,20 @@ def chunks(items: Sequence[Any], size: int) -> list[list[Any]]:
     return _split(items, max(1, math.ceil(len(items) / size))) if items else []
 
 
+def monitor_batches(sim_batches: Sequence[tuple[str, list[Scenario]]], size: int,
+                    phase: str = "test") -> list[tuple[str, list[Scenario]]]:
+    """The monitor jobs ``c<k>``: each simulate job's ``phase`` records in balanced chunks of at
+    most ``size`` (``size <= 0``: one record each), in the simulate jobs' order.
+
+    A monitor job reads the records of one simulate job only, so it can run as soon as that job
+    is done: when the last simulation ends, only its own records are left to monitor, not a
+    share of every chunk (chunks of the whole test list waited for the last simulate job
+    three times out of four; docs/timings.md)."""
+    groups = [g for _, batch in sim_batches
+              for g in chunks([s for s in batch if s.phase == phase], size)]
+    return [(f"c{k:03d}", g) for k, g in enumerate(groups)]
+
+
 # --------------------------------------------------------------------------------------------
 # metadata of a composed configuration
 # --------------------------------------------------------------------------------------------

@@ -24,6 +24,7 @@ from hexfdi.scenarios import (
     derive_seed,
     expand_grid,
     grid_summary,
+    monitor_batches,
     scenario_metadata,
     scenario_overrides,
 )
@@ -250,6 +251,21 @@ def test_batches_cover_each_scenario_once_and_never_mix_phases(table1, smoke):
     assert [len(g) for _, g in batches(smoke, 600.0)] == [8, 7]  # train | test
     assert len(batches(table1, 0)) == 754  # 752 of Table 1 + 2 figure-only
     assert [len(c) for c in chunks(list(range(554)), 60)] == [56] * 4 + [55] * 6
+
+
+@pytest.mark.parametrize("seconds,size", [(2400.0, 140), (600.0, 30), (0, 0), (2400.0, 1)])
+def test_monitor_jobs_cover_each_test_record_once_each_from_one_simulate_job(table1, seconds,
+                                                                            size):
+    sim = batches(table1, seconds)
+    job_of = {s.id: name for name, g in sim for s in g}
+    mon = monitor_batches(sim, size)
+    ids = [s.id for _, g in mon for s in g]
+    assert sorted(ids) == sorted(s.id for s in table1 if s.phase == "test")
+    assert [name for name, _ in mon] == [f"c{k:03d}" for k in range(len(mon))]
+    for _, g in mon:
+        assert len({job_of[s.id] for s in g}) == 1 and len(g) <= max(1, size)
+    if (seconds, size) == (2400.0, 140):  # the workflow's defaults: one monitor job per test job
+        assert len(mon) == sum(any(s.phase == "test" for s in g) for _, g in sim) == 7
 
 
 def test_index_rows_equal_record_metadata(tmp_path, smoke, composer):

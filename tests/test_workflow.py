@@ -5,7 +5,6 @@ with plain ``snakemake -j2 all``."""
 from __future__ import annotations
 
 import json
-import math
 import os
 import re
 import signal
@@ -21,7 +20,7 @@ import pytest
 
 from hexfdi.config import compose
 from hexfdi.io import open_dataset, read_record, read_scenario_meta
-from hexfdi.scenarios import batches, expand_grid
+from hexfdi.scenarios import batches, expand_grid, monitor_batches
 
 REPO = Path(__file__).resolve().parent.parent
 # code_trigger=false: other engineers edit hexfdi/ while these tests run; a source change would
@@ -68,8 +67,8 @@ def test_table1_dry_run_has_the_expected_jobs_per_rule(tmp_path):
     table1 = expand_grid(compose(["grid=table1"]).grid)
     # the workflow's defaults: sim_batch_seconds 2400, monitor_batch 140 (common.smk)
     n_sim_jobs = len(batches(table1, 2400.0))
-    n_mon_jobs = math.ceil(554 / 140)
-    assert (n_sim_jobs, n_mon_jobs) == (12, 4)
+    n_mon_jobs = len(monitor_batches(batches(table1, 2400.0), 140))
+    assert (n_sim_jobs, n_mon_jobs) == (12, 7)
     assert per_rule == {"scenarios": 1, "simulate": n_sim_jobs, "link": n_sim_jobs,
                         "mlflow_init": 1, "features": 1, "train": 1, "monitor": n_mon_jobs,
                         "report": 1, "all": 1}

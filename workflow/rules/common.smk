@@ -23,8 +23,8 @@ from hexfdi.config import (  # noqa: E402
 )
 from hexfdi.scenarios import (  # noqa: E402
     batches,
-    chunks,
     expand_grid,
+    monitor_batches,
     record_key,
 )
 
@@ -38,8 +38,8 @@ DEFAULTS = {
     # (interpreter, imports, numba cache): at 600 s that was a quarter of the fast study's
     # simulation CPU; 2,400 s gives 12 jobs for Table 1 (docs/timings.md)
     "sim_batch_seconds": 2400.0,
-    # records per monitor job (<= 0: one per job); 140: Table 1's 554 test records in 4 jobs,
-    # which run after the simulations (their priority), two at a time
+    # at most this many records per monitor job (<= 0: one per job), each job the test records
+    # of one simulate job (scenarios.monitor_batches): Table 1's 554 in 7 jobs
     "monitor_batch": 140,
     "sim_wall_per_sim_s": 0.05,  # expected wall s per simulated s (SLURM runtime requests)
     "code_trigger": True,  # a change of a stage's hexfdi source reruns that stage's jobs
@@ -359,7 +359,7 @@ INDEX_ARGS = f"{STUDY_ARGS} {shlex.quote(f'grid.overrides={hydra_list(STUDY_OVER
 SIM_BATCHES = batches(SCENARIOS, config["sim_batch_seconds"])
 
 
-MONITOR_BATCHES = [(f"c{k:03d}", g) for k, g in enumerate(chunks(TEST, config["monitor_batch"]))]
+MONITOR_BATCHES = monitor_batches(SIM_BATCHES, config["monitor_batch"])  # one simulate job's each
 
 
 def runtime_min(seconds, attempt=1):
