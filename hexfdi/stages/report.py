@@ -189,6 +189,22 @@ def figure_saver(report_dir: Path) -> catalogue.Save:
     return save
 
 
+def _die_with(parent: int) -> None:
+    """In a forked child: be killed when ``parent`` dies (Linux ``PR_SET_PDEATHSIG``), so a
+    report killed mid-run (kill -9, a cancelled job) leaves no child drawing beside its rerun;
+    elsewhere an orphan only finishes writing the same files, atomically."""
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
+
+
 def in_child(fn: Callable[[], Any]) -> Callable[[], Any]:
     """Start ``fn()`` in a forked child process and return a function that waits for it and
     returns its (pickled) result, or raises its error as a RuntimeError naming it. Without
@@ -199,11 +215,13 @@ def in_child(fn: Callable[[], Any]) -> Callable[[], Any]:
         result = fn()
         return lambda: result
     r, w = os.pipe()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # the child
         status = 0
         try:
             os.close(r)
+            _die_with(parent)
             try:
                 payload = pickle.dumps((True, fn()))
             except BaseException as e:  # noqa: BLE001 - reported to the parent, which raises

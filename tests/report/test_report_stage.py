@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import statistics
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +21,7 @@ from hexfdi.report import analysis
 from hexfdi.report import table4 as t4
 from hexfdi.stages import report as stage
 
+REPO = Path(__file__).resolve().parents[2]
 FS = 10.0
 STRAINS = [f"strain_out_{i}" for i in range(1, 7)]
 
@@ -383,3 +388,35 @@ def test_a_failure_in_the_figure_process_is_raised_with_its_message():
     with pytest.raises(RuntimeError, match="figure process failed: ValueError: no scenario"):
         wait()
     assert stage.in_child(lambda: [1, "a"])() == [1, "a"]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_the_figure_process_dies_with_a_killed_report(tmp_path):
+    # a report killed mid-run (kill -9 of the job) leaves no child drawing beside its rerun
+    flag = tmp_path / "child.pid"
+    code = ("import os, sys, time\n"
+            "from hexfdi.stages import report\n"
+            f"wait = report.in_child(lambda: (open({str(flag)!r}, 'w').write(str(os.getpid())),"
+            " time.sleep(120)))\n"
+            "time.sleep(120)\n")
+    parent = subprocess.Popen([sys.executable, "-c", code], cwd=REPO)
+    try:
+        deadline = time.monotonic() + 60
+        while not (flag.exists() and flag.read_text()) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        child = int(flag.read_text())
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=30)
+
+    def alive() -> bool:
+        try:
+            state = Path(f"/proc/{child}/status").read_text()
+        except FileNotFoundError:
+            return False
+        return "\nState:\tZ" not in state  # a zombie has ended; only its parent can reap it
+
+    deadline = time.monotonic() + 10
+    while alive() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not alive()
