@@ -356,15 +356,32 @@ def chunks(items: Sequence[Any], size: int) -> list[list[Any]]:
 
 def monitor_batches(sim_batches: Sequence[tuple[str, list[Scenario]]], size: int,
                     phase: str = "test") -> list[tuple[str, list[Scenario]]]:
-    """The monitor jobs ``c<k>``: each simulate job's ``phase`` records in balanced chunks of at
-    most ``size`` (``size <= 0``: one record each), in the simulate jobs' order.
+    """The monitor jobs ``c<k>``: the ``phase`` records of whole consecutive simulate jobs, at
+    most ``size`` per job (``size <= 0``: one record each); a simulate job with more than
+    ``size`` is split into balanced chunks of its own.
 
-    A monitor job reads the records of one simulate job only, so it can run as soon as that job
-    is done: when the last simulation ends, only its own records are left to monitor, not a
-    share of every chunk (chunks of the whole test list waited for the last simulate job
+    A monitor job reads the records of the simulate jobs it follows only, so it can run as soon
+    as they are done: when the last simulation ends, only its own records are left to monitor,
+    not a share of every chunk (chunks of the whole test list waited for the last simulate job
     three times out of four; docs/timings.md)."""
-    groups = [g for _, batch in sim_batches
-              for g in chunks([s for s in batch if s.phase == phase], size)]
+    groups: list[list[Scenario]] = []
+    open_: list[Scenario] = []
+    for _, batch in sim_batches:
+        own = [s for s in batch if s.phase == phase]
+        if not own:
+            continue
+        if size > 0 and len(open_) + len(own) <= size:
+            open_ += own
+            continue
+        if open_:
+            groups.append(open_)
+        if size > 0 and len(own) <= size:
+            open_ = own
+        else:
+            groups += chunks(own, size)
+            open_ = []
+    if open_:
+        groups.append(open_)
     return [(f"c{k:03d}", g) for k, g in enumerate(groups)]
 
 

@@ -84,7 +84,9 @@ COMPOSE_CASES = [
     ["sim.gust=one_minus_cosine", "sim.gust.magnitude=10", "sim.gust.direction=[0,0.5,1e0]"],
     ["grid=table1", "study=x.y-z"],
     ["sim/controller=pid", "+sim.flight.speed_final=3"],  # '+': Hydra's parser
-    ["sim.turbulence=light", "sim.turbulence=severe"],  # a group twice: one whole Hydra compose
+    ["sim.turbulence=light", "sim.turbulence=severe"],  # a group twice: the last one wins
+    ["sim/fault=rotor", "sim.fault.rotor=2", "sim/turbulence=severe", "sim/fault=none",
+     "sim/turbulence=light"],
     ["sim.flight.speed=8", "sim.flight.speed=.5"],
     ["sim.flight.speed_final=null", "sim.rotor.inflow_vt_axisymmetric=True",
      "sim.turbulence.scale_length_override=1e1", "sim.flight.speed=+3.", "paths.results=/tmp/x"],

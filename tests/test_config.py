@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -239,3 +241,11 @@ def test_weight_validator_accepts_exactly_two_to_four_kg(w):
     else:
         with pytest.raises(ConfigError, match="sim.flight.weight"):
             validate_sim(sim)
+
+
+@pytest.mark.parametrize("key", ["sim.duration", "sim.flight", "sim.vehicle.spin",
+                                 "model.regression.rotors", "features.window",
+                                 "sim.flight.speed"])
+def test_a_missing_value_a_check_reads_is_a_one_line_error_naming_it(key):
+    with pytest.raises(ConfigError, match=rf"^{re.escape(key)} is missing \(\?\?\?\)"):
+        compose([f"{key}=???"])

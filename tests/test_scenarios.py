@@ -254,7 +254,7 @@ def test_batches_cover_each_scenario_once_and_never_mix_phases(table1, smoke):
 
 
 @pytest.mark.parametrize("seconds,size", [(2400.0, 140), (600.0, 30), (0, 0), (2400.0, 1)])
-def test_monitor_jobs_cover_each_test_record_once_each_from_one_simulate_job(table1, seconds,
+def test_monitor_jobs_cover_each_test_record_once_from_whole_consecutive_simulate_jobs(table1, seconds,
                                                                             size):
     sim = batches(table1, seconds)
     job_of = {s.id: name for name, g in sim for s in g}
@@ -262,10 +262,17 @@ def test_monitor_jobs_cover_each_test_record_once_each_from_one_simulate_job(tab
     ids = [s.id for _, g in mon for s in g]
     assert sorted(ids) == sorted(s.id for s in table1 if s.phase == "test")
     assert [name for name, _ in mon] == [f"c{k:03d}" for k in range(len(mon))]
+    order = [name for name, g in sim if any(s.phase == "test" for s in g)]
     for _, g in mon:
-        assert len({job_of[s.id] for s in g}) == 1 and len(g) <= max(1, size)
-    if (seconds, size) == (2400.0, 140):  # the workflow's defaults: one monitor job per test job
-        assert len(mon) == sum(any(s.phase == "test" for s in g) for _, g in sim) == 7
+        jobs = sorted({order.index(job_of[s.id]) for s in g})
+        assert len(g) <= max(1, size)
+        assert jobs == list(range(jobs[0], jobs[-1] + 1))  # whole consecutive simulate jobs
+        if len(jobs) > 1:  # merged only whole: no other monitor job reads those jobs' records
+            assert all(sum(job_of[s.id] == order[j] for s in g) ==
+                       sum(s.phase == "test" for s in sim[[n for n, _ in sim].index(order[j])][1])
+                       for j in jobs)
+    if (seconds, size) == (2400.0, 140):  # the workflow's defaults
+        assert len(mon) == 6
 
 
 def test_index_rows_equal_record_metadata(tmp_path, smoke, composer):

@@ -134,8 +134,9 @@ def compose(overrides: Sequence[str] = (), validate_config: bool = True) -> Dict
     what Hydra's compose does after that pass (``ConfigLoaderImpl._apply_overrides_to_config``).
     Plain overrides (:func:`_plain_overrides`: ``key=number|bool|null|name|path|[numbers]``)
     are read without importing hydra; any other override goes through Hydra's parser, and a list
-    whose meaning depends on the rest of it (a group given twice, group ``+``/``~``, a package,
-    a sweep, ``hydra.*``) through one whole Hydra compose. An override that fails on the plain
+    whose meaning depends on the rest of it (group ``+``/``~``, a package, a sweep, ``hydra.*``)
+    through one whole Hydra compose; a group given twice takes its last selection, as Hydra's
+    defaults list does (tests/test_cli.py compares the two). An override that fails on the plain
     path is redone by Hydra, so errors carry Hydra's message.
     """
     ovs = normalise_overrides(overrides)
@@ -195,7 +196,8 @@ def _plain_value(text: str) -> Any:
 def _plain_overrides(overrides: Sequence[str]) -> tuple[tuple[str, ...],
                                                        list[tuple[str, Any]]] | None:
     """(the group selections, sorted; the (key, value) overrides in order) if every override is
-    plain and no group is selected twice, else None."""
+    plain, else None. A group selected twice takes its last selection, as Hydra does (a study's
+    ``sim/turbulence=light`` after a scenario's own ``sim/turbulence=severe``)."""
     groups: dict[str, str] = {}
     values: list[tuple[str, Any]] = []
     for ov in overrides:
@@ -203,7 +205,7 @@ def _plain_overrides(overrides: Sequence[str]) -> tuple[tuple[str, ...],
         if not sep or not _PLAIN_KEY.fullmatch(key) or key.split(".")[0].split("/")[0] == "hydra":
             return None
         if (CONF_DIR / key).is_dir():
-            if key in groups or not _PLAIN_STR.fullmatch(text) or "/" in text \
+            if not _PLAIN_STR.fullmatch(text) or "/" in text \
                     or text.lower() in ("true", "false", "null") \
                     or text not in group_options(key):
                 return None
@@ -265,7 +267,7 @@ def _split_overrides(overrides: Sequence[str]) -> tuple[tuple[str, ...], list[An
         if o.is_hydra_override() or o.package is not None or o.is_sweep_override():
             return None
         if (CONF_DIR / o.key_or_group).is_dir():  # a config group, as Hydra's repository has
-            if o.is_delete() or o.is_add() or o.is_force_add() or o.key_or_group in groups:
+            if o.is_delete() or o.is_add() or o.is_force_add():
                 return None
             groups[o.key_or_group] = o.input_line
         else:

@@ -92,33 +92,52 @@ def _item_dataclass(tp: Any) -> type | None:
 def _missing(node: Any, name: str) -> bool:
     if isinstance(node, DictConfig):
         return OmegaConf.is_missing(node, name)
+    if isinstance(node, _Plain):
+        return dict.get(node, name) == "???"
     return getattr(node, name) == "???"
 
 
 class _Plain(dict):
     """A read-only attribute view of a plain config tree (``OmegaConf.to_container`` output):
-    ``node.key`` and ``node["key"]`` as on the DictConfig, with a missing value read as
-    ``"???"`` (:func:`_missing`). The checks walk this view, not the DictConfig: OmegaConf's
-    node access made validation about a third of composing a configuration (docs/timings.md),
-    and the values, hence every message, are the same."""
+    ``node.key`` and ``node["key"]`` as on the DictConfig. The checks walk this view, not the
+    DictConfig: OmegaConf's node access made validation about a third of composing a
+    configuration (docs/timings.md), and the values, hence every message, are the same. A
+    missing value (``???``) that a check reads is a one-line ConfigError naming its key (the
+    walk skips missing fields, :func:`_missing`). Schema field names never shadow a dict method
+    (``items``, ``get``, …): tests/test_config_schema.py would see it."""
 
-    __slots__ = ()
+    __slots__ = ("_key",)
+
+    def __init__(self, d: dict, key: str = "") -> None:
+        super().__init__(d)
+        self._key = key
+
+    def _child(self, name: Any) -> Any:
+        value = dict.__getitem__(self, name)
+        key = f"{self._key}.{name}" if self._key else str(name)
+        if isinstance(value, str) and value == "???":
+            raise ConfigError(f"{key} is missing (???): give it a value")
+        return _plain(value, key)
 
     def __getattr__(self, name: str) -> Any:
+        if name.startswith("__"):
+            raise AttributeError(name)
         try:
-            return _plain(dict.__getitem__(self, name))
+            return self._child(name)
         except KeyError:
             raise AttributeError(name) from None
 
-    def __getitem__(self, name: str) -> Any:
-        return _plain(dict.__getitem__(self, name))
+    def __getitem__(self, name: Any) -> Any:
+        return self._child(name)
 
 
-def _plain(x: Any) -> Any:
+def _plain(x: Any, key: str = "") -> Any:
+    if isinstance(x, _Plain):
+        return x
     if isinstance(x, dict):
-        return x if isinstance(x, _Plain) else _Plain(x)
+        return _Plain(x, key)
     if isinstance(x, list):
-        return [_plain(v) for v in x]
+        return [_plain(v, f"{key}[{i}]") for i, v in enumerate(x)]
     return x
 
 

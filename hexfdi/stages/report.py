@@ -30,7 +30,10 @@ import json
 import logging
 import os
 import pickle
+import signal
+import sys
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -195,7 +198,6 @@ def _die_with(parent: int) -> None:
     elsewhere an orphan only finishes writing the same files, atomically."""
     try:
         import ctypes
-        import signal
 
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
@@ -205,15 +207,66 @@ def _die_with(parent: int) -> None:
         os._exit(1)
 
 
-def in_child(fn: Callable[[], Any]) -> Callable[[], Any]:
-    """Start ``fn()`` in a forked child process and return a function that waits for it and
-    returns its (pickled) result, or raises its error as a RuntimeError naming it. Without
-    ``os.fork`` (Windows), or with ``HEXFDI_REPORT_PROCESSES=1``, ``fn`` runs here, at once.
-    The child writes its own files (atomically, as the parent would) and leaves by
-    ``os._exit``, so nothing of the parent's runs twice."""
-    if not hasattr(os, "fork") or os.environ.get("HEXFDI_REPORT_PROCESSES") == "1":
-        result = fn()
-        return lambda: result
+class _Done:
+    """The result of ``fn()`` run in this process (:func:`in_child` without a fork)."""
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
+
+    def __call__(self) -> Any:
+        return self.value
+
+    def cancel(self) -> None:
+        pass
+
+
+class _Child:
+    """A forked child running ``fn()`` (:func:`in_child`): call it to wait for the result,
+    ``cancel()`` it when the parent gives up (it is killed and reaped)."""
+
+    def __init__(self, pid: int, fd: int) -> None:
+        self.pid, self.fd = pid, fd
+
+    def _reap(self) -> int:
+        os.close(self.fd)
+        return os.waitpid(self.pid, 0)[1]
+
+    def cancel(self) -> None:
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self._reap()
+
+    def __call__(self) -> Any:
+        with os.fdopen(os.dup(self.fd), "rb") as fh:
+            data = fh.read()
+        code = self._reap()
+        try:
+            ok, *value = pickle.loads(data)
+        except Exception:  # nothing, or a partial payload: the child died
+            raise RuntimeError(f"report: the figure process ended without a result (wait "
+                               f"status {code})") from None
+        if ok:
+            return value[0]
+        kind, message, trace = value
+        log.error("the figure process failed:\n%s", trace)
+        if kind == "ConfigError":
+            raise ConfigError(message)
+        raise RuntimeError(f"report: drawing in the figure process failed: {kind}: {message}")
+
+
+def in_child(fn: Callable[[], Any]) -> _Child | _Done:
+    """Start ``fn()`` in a forked child process; the returned object, called, waits for it and
+    returns its (pickled) result, or raises its error (a ConfigError as itself, anything else
+    as a RuntimeError naming it; the child's traceback is logged). ``cancel()`` kills and
+    reaps the child when the parent fails before waiting. The child writes its own files
+    (atomically, as the parent would), dies with the parent (:func:`_die_with`) and leaves by
+    ``os._exit``, so nothing of the parent's runs twice. Forks on Linux only (macOS's system
+    libraries are not fork-safe); elsewhere, or with ``HEXFDI_REPORT_PROCESSES=1``, ``fn``
+    runs here, at once."""
+    if not sys.platform.startswith("linux") or os.environ.get("HEXFDI_REPORT_PROCESSES") == "1":
+        return _Done(fn())
     r, w = os.pipe()
     parent = os.getpid()
     pid = os.fork()
@@ -225,26 +278,14 @@ def in_child(fn: Callable[[], Any]) -> Callable[[], Any]:
             try:
                 payload = pickle.dumps((True, fn()))
             except BaseException as e:  # noqa: BLE001 - reported to the parent, which raises
-                payload, status = pickle.dumps((False, f"{type(e).__name__}: {e}")), 1
+                payload = pickle.dumps((False, type(e).__name__, str(e), traceback.format_exc()))
+                status = 1
             with os.fdopen(w, "wb") as fh:
                 fh.write(payload)
         finally:
             os._exit(status)
     os.close(w)
-
-    def wait() -> Any:
-        with os.fdopen(r, "rb") as fh:
-            data = fh.read()
-        _, code = os.waitpid(pid, 0)
-        if not data:
-            raise RuntimeError(f"report: the figure process ended without a result "
-                               f"(wait status {code})")
-        ok, value = pickle.loads(data)
-        if not ok:
-            raise RuntimeError(f"report: drawing in the figure process failed: {value}")
-        return value
-
-    return wait
+    return _Child(pid, r)
 
 
 def run(cfg: Any) -> int:
@@ -272,9 +313,13 @@ def run(cfg: Any) -> int:
     # the paper's figures in a second process while this one draws the rest: the report is the
     # study's last job, alone on the machine, and drawing is most of it (docs/timings.md)
     paper = in_child(lambda: catalogue.paper_figures(study, by_id, save, window, stride))
-    summary = catalogue.summary_figures(scored, save)
-    analysis_md, diag = analysis(study, table, scored, save, window, stride,
-                                 lost=lost_vehicles(study, paths.sim_dir))
+    try:
+        summary = catalogue.summary_figures(scored, save)
+        analysis_md, diag = analysis(study, table, scored, save, window, stride,
+                                     lost=lost_vehicles(study, paths.sim_dir))
+    except BaseException:
+        paper.cancel()  # no child left drawing into a report that failed
+        raise
     figs = paper() + summary + diag
     _write_text(fig_dir / "captions.json", rd.captions_json(figs))
     seconds = time.perf_counter() - t0

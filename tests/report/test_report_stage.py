@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import statistics
 import subprocess
@@ -388,6 +389,16 @@ def test_a_failure_in_the_figure_process_is_raised_with_its_message():
     with pytest.raises(RuntimeError, match="figure process failed: ValueError: no scenario"):
         wait()
     assert stage.in_child(lambda: [1, "a"])() == [1, "a"]
+
+    def bad_config():
+        raise ConfigError("paths.sim_dir = 'x' has no record of Fig. 5")
+
+    with pytest.raises(ConfigError, match="no record of Fig. 5"):  # still exit 2 in the CLI
+        stage.in_child(bad_config)()
+    slow = stage.in_child(lambda: time.sleep(60))
+    slow.cancel()  # the parent failed first: the child is killed and reaped, not left behind
+    with pytest.raises(ChildProcessError):
+        os.waitpid(slow.pid, os.WNOHANG)
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")

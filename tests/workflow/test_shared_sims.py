@@ -92,7 +92,7 @@ def test_a_sim_variant_plans_every_simulate_job_into_new_records(first_study):
     js = jobs(dry(wd, "study=d", 'overrides=["sim.sensors.strain_noise=1e-6"]'))
     grid = expand_grid(compose(["grid=smoke"]).grid)
     per = Counter(family(r) for r in js)
-    assert per["simulate"] == len(batches(grid, 1200.0))
+    assert per["simulate"] == len(batches(grid, 2400.0))  # the workflow default
     new = store_outputs(js)
     assert len(new) == len(grid) and not set(new) & set(store)
 

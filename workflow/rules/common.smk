@@ -39,7 +39,7 @@ DEFAULTS = {
     # simulation CPU; 2,400 s gives 12 jobs for Table 1 (docs/timings.md)
     "sim_batch_seconds": 2400.0,
     # at most this many records per monitor job (<= 0: one per job), each job the test records
-    # of one simulate job (scenarios.monitor_batches): Table 1's 554 in 7 jobs
+    # of whole consecutive simulate jobs (scenarios.monitor_batches): Table 1's 554 in 6 jobs
     "monitor_batch": 140,
     "sim_wall_per_sim_s": 0.05,  # expected wall s per simulated s (SLURM runtime requests)
     "code_trigger": True,  # a change of a stage's hexfdi source reruns that stage's jobs
@@ -309,7 +309,9 @@ def _section_hash(*sections):
 
 CODE = {
     "simulate": _code_hash("sim", "stages/simulate.py", "io.py"),
-    "scenarios": _code_hash("scenarios.py", "stages/scenarios.py", "config"),
+    # the index composes every scenario: the composition, the schema and the hash it records
+    "scenarios": _code_hash("scenarios.py", "stages/scenarios.py", "config/composition.py",
+                            "config/schema.py", "config/hashing.py"),
     "features": _code_hash("features.py", "stages/features.py", "io.py"),
     "train": _code_hash("train.py", "stages/train.py", "models", "diagnosers", "tracking.py"),
     "monitor": _code_hash("monitor", "features.py", "models", "diagnosers", "io.py"),
@@ -359,7 +361,7 @@ INDEX_ARGS = f"{STUDY_ARGS} {shlex.quote(f'grid.overrides={hydra_list(STUDY_OVER
 SIM_BATCHES = batches(SCENARIOS, config["sim_batch_seconds"])
 
 
-MONITOR_BATCHES = monitor_batches(SIM_BATCHES, config["monitor_batch"])  # one simulate job's each
+MONITOR_BATCHES = monitor_batches(SIM_BATCHES, config["monitor_batch"])
 
 
 def runtime_min(seconds, attempt=1):

@@ -25,8 +25,8 @@ default-resources:
 # Per-rule requests. The batch rules simulate_<block>_<chunk> and monitor_<block>_<chunk>
 # request their own runtime from their batch size (workflow/rules/common.smk: runtime_min,
 # scaled by --config sim_wall_per_sim_s) and mem_mb in their rule.
-set-threads:
-  train: 4                    # torch threads (Snakemake sets OMP/MKL_NUM_THREADS from this)
+# train runs on one thread (the perceptron fits on one, hexfdi/models/perceptron.py), so no
+# rule asks for more than one CPU
 set-resources:               # cluster rules only: all, simulations, scenarios, mlflow_init
   features:                   # and link_* run on the login node (localrules), unrequested
     mem_mb: 8000
@@ -34,7 +34,6 @@ set-resources:               # cluster rules only: all, simulations, scenarios, 
   train:
     mem_mb: 8000
     runtime: 120
-    cpus_per_task: 4
   report:
     mem_mb: 8000
     runtime: 60
