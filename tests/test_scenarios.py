@@ -253,8 +253,7 @@ def test_batches_cover_each_scenario_once_and_never_mix_phases(table1, smoke):
     assert [len(c) for c in chunks(list(range(554)), 60)] == [56] * 4 + [55] * 6
 
 
-@pytest.mark.parametrize("seconds,size", [(2400.0, 100), (2400.0, 140), (600.0, 30), (0, 0),
-                                          (2400.0, 1)])
+@pytest.mark.parametrize("seconds,size", [(2400.0, 140), (600.0, 30), (0, 0), (2400.0, 1)])
 def test_monitor_jobs_cover_each_test_record_once_from_whole_consecutive_simulate_jobs(table1, seconds,
                                                                             size):
     sim = batches(table1, seconds)
@@ -272,8 +271,8 @@ def test_monitor_jobs_cover_each_test_record_once_from_whole_consecutive_simulat
             assert all(sum(job_of[s.id] == order[j] for s in g) ==
                        sum(s.phase == "test" for s in sim[[n for n, _ in sim].index(order[j])][1])
                        for j in jobs)
-    if (seconds, size) == (2400.0, 100):  # the workflow's defaults: each follows one job
-        assert len(mon) == 8 and all(len({job_of[s.id] for s in g}) == 1 for _, g in mon)
+    if (seconds, size) == (2400.0, 140):  # the workflow's defaults
+        assert len(mon) == 6
 
 
 def test_index_rows_equal_record_metadata(tmp_path, smoke, composer):

@@ -65,10 +65,10 @@ def test_table1_dry_run_has_the_expected_jobs_per_rule(tmp_path):
     js = jobs(text)
     per_rule = Counter(family(r) for r, _ in js)
     table1 = expand_grid(compose(["grid=table1"]).grid)
-    # the workflow's defaults: sim_batch_seconds 2400, monitor_batch 100 (common.smk)
+    # the workflow's defaults: sim_batch_seconds 2400, monitor_batch 140 (common.smk)
     n_sim_jobs = len(batches(table1, 2400.0))
-    n_mon_jobs = len(monitor_batches(batches(table1, 2400.0), 100))
-    assert (n_sim_jobs, n_mon_jobs) == (12, 8)
+    n_mon_jobs = len(monitor_batches(batches(table1, 2400.0), 140))
+    assert (n_sim_jobs, n_mon_jobs) == (12, 6)
     assert per_rule == {"scenarios": 1, "simulate": n_sim_jobs, "link": n_sim_jobs,
                         "mlflow_init": 1, "features": 1, "train": 1, "monitor": n_mon_jobs,
                         "report": 1, "all": 1}

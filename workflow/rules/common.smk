@@ -39,10 +39,8 @@ DEFAULTS = {
     # simulation CPU; 2,400 s gives 12 jobs for Table 1 (docs/timings.md)
     "sim_batch_seconds": 2400.0,
     # at most this many records per monitor job (<= 0: one per job), each job the test records
-    # of whole consecutive simulate jobs (scenarios.monitor_batches): Table 1's 554 in 8 jobs,
-    # none of them waiting for more than one simulate job (at 140 the last two simulate jobs
-    # shared one, and the study ended 4 s later)
-    "monitor_batch": 100,
+    # of whole consecutive simulate jobs (scenarios.monitor_batches): Table 1's 554 in 6 jobs
+    "monitor_batch": 140,
     "sim_wall_per_sim_s": 0.05,  # expected wall s per simulated s (SLURM runtime requests)
     "code_trigger": True,  # a change of a stage's hexfdi source reruns that stage's jobs
     # SLURM only: sbatch -A / -p of every cluster job ('' = the executor guesses the account
