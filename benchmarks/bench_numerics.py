@@ -20,8 +20,8 @@ reference:
 
 - the 10 Hz out-of-plane root strain: largest and rms difference over the 6 booms (µε), beside
   the gauge noise σ_n;
-- the 1 s window means every 0.1 s (what the diagnoser sees): largest difference (µε), beside
-  the window-mean noise floor σ_n/√10;
+- the 1 s window means every 0.1 s (what the diagnoser sees): largest and rms difference (µε),
+  beside the window-mean noise floor σ_n/√10;
 - the record means per boom (the fault signature the quantifier reads): largest difference;
 - the CPU seconds of ``simulate()`` and the real-time factor per core (median of --runs after a
   warm-up of the same variant; the kernels take the quadrature as array sizes, so no recompile).
@@ -134,39 +134,44 @@ def main() -> None:
     keep = {v for v in args.variants.split(",") if v}
     variants = [v for v in VARIANTS if not keep or v[0] in keep]
     print(f"{'scenario':34s} {'variant':28s} {'max|d eps|':>10s} {'rms':>6s} "
-          f"{'max|d win|':>10s} {'max|d rec|':>10s} {'CPU s':>6s} {'RTF/core':>8s}")
+          f"{'max|d win|':>10s} {'rms':>6s} {'max|d rec|':>10s} {'CPU s':>6s} {'RTF/core':>8s}")
     tot: dict[str, float] = {REFERENCE[0]: 0.0, **{v[0]: 0.0 for v in variants}}
-    worst: dict[str, list[float]] = {v[0]: [0.0, 0.0, 0.0] for v in variants}
+    # per variant, the largest over the scenarios of: max |Δε|, max |Δ window|, max |Δ record
+    # mean|, rms Δε and rms Δ window (each rms over the record, the largest of the 6 booms)
+    worst: dict[str, list[float]] = {v[0]: [0.0] * 5 for v in variants}
     dur, noise = 0.0, 0.0
     for sid in ids:
         s = grid[sid]
         ref, c_ref, noise, d_s = run(s, REFERENCE[1], args.runs)
         dur += d_s
         tot[REFERENCE[0]] += c_ref
-        print(f"{sid:34s} {REFERENCE[0]:28s} {'':>10s} {'':>6s} {'':>10s} {'':>10s} "
+        print(f"{sid:34s} {REFERENCE[0]:28s} {'':>10s} {'':>6s} {'':>10s} {'':>6s} {'':>10s} "
               f"{c_ref:6.2f} {d_s / c_ref:8.1f}")
         for name, ov in variants:
             x, c, _, _ = run(s, ov, args.runs)
             d = x - ref
-            dw = np.abs(window_means(x) - window_means(ref)).max()
+            dwin = window_means(x) - window_means(ref)
+            dw = np.abs(dwin).max()
             dr = np.abs(x.mean(axis=0) - ref.mean(axis=0)).max()
+            rms = np.sqrt((d ** 2).mean(axis=0)).max()
+            rms_w = np.sqrt((dwin ** 2).mean(axis=0)).max()
             tot[name] += c
             w = worst[name]
-            w[0], w[1], w[2] = max(w[0], np.abs(d).max()), max(w[1], dw), max(w[2], dr)
-            print(f"{sid:34s} {name:28s} {np.abs(d).max():10.3f} {np.sqrt((d ** 2).mean()):6.3f} "
-                  f"{dw:10.3f} {dr:10.3f} {c:6.2f} {d_s / c:8.1f}", flush=True)
+            w[:] = [max(a, b) for a, b in zip(w, (np.abs(d).max(), dw, dr, rms, rms_w), strict=True)]
+            print(f"{sid:34s} {name:28s} {np.abs(d).max():10.3f} {rms:6.3f} "
+                  f"{dw:10.3f} {rms_w:6.3f} {dr:10.3f} {c:6.2f} {d_s / c:8.1f}", flush=True)
     sn = noise * 1e6
     floor = sn / np.sqrt(10)
     print(f"\ngauge noise sigma_n = {sn:.2f} ue; window-mean noise floor sigma_n/sqrt(10) = "
           f"{floor:.3f} ue; {dur:g} simulated s per variant")
     print(f"{'variant':28s} {'RTF/core':>8s} {'x today':>7s} {'max|d eps|/sn':>13s} "
-          f"{'max|d win|/floor':>16s} {'max|d rec| ue':>13s}")
+          f"{'rms/sn':>6s} {'max|d win|/floor':>16s} {'rms/floor':>9s} {'max|d rec| ue':>13s}")
     base = tot[VARIANTS[0][0]] if VARIANTS[0][0] in tot else float("nan")
     print(f"{REFERENCE[0]:28s} {dur / tot[REFERENCE[0]]:8.1f} {base / tot[REFERENCE[0]]:7.2f}")
     for name, _ in variants:
         w = worst[name]
         print(f"{name:28s} {dur / tot[name]:8.1f} {base / tot[name]:7.2f} {w[0] / sn:13.2f} "
-              f"{w[1] / floor:16.2f} {w[2]:13.3f}")
+              f"{w[3] / sn:6.2f} {w[1] / floor:16.2f} {w[4] / floor:9.2f} {w[2]:13.3f}")
 
 
 if __name__ == "__main__":

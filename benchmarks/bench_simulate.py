@@ -5,8 +5,10 @@
 Figures: (1) cold first-call time in a fresh process with an empty numba cache (compile +
 controller design), then warm (numba cache + disk design cache); (2) a 50 s scenario (6 m/s,
 3 kg, severe turbulence, booms two-way): time loop alone for the Rosenbrock-W integrator with
-the default tableau (integrators.ROSW_DEFAULT) and with the other one (ros34pw2 | ros3pw), and for the
-explicit RK4 with its automatic stability sub-steps (the previous method),
+the tableau integrators.ROSW_DEFAULT (ros34pw2, the functions' default) and with the other one
+(ros3pw), and for the explicit RK4 with its automatic stability sub-steps (the previous method),
+all at the reference numerics (sim/numerics=reference: 2 ms, 8 × 12 points; the default
+numerics, ROS3Pw at 4 ms with 8 × 8, are timed by benchmarks/bench_profile.py),
 median of --runs runs, as CPU time of this process (what an idle core gives) and wall time (what
 this possibly shared machine gave); simulate() in total (packing, noise, DataFrame); peak RSS;
 (3) the cost split per 2 ms step of each tableau: 6-rotor BET + Peters–He calls,
@@ -134,7 +136,7 @@ def main() -> None:
     from hexfdi.config import compose, sim_params
     from hexfdi.sim.simulate import simulate
 
-    cfg = compose([f"sim.duration={DURATION:g}", "sim/turbulence=severe"])
+    cfg = compose(["sim/numerics=reference", f"sim.duration={DURATION:g}", "sim/turbulence=severe"])
     sim = sim_params(cfg)
     # Rosenbrock-W with the default tableau first (peak RSS), then the other tableau, then RK4
     others = [t for t in ("ros34pw2", "ros3pw") if t != integrators.ROSW_DEFAULT]
@@ -144,7 +146,8 @@ def main() -> None:
     for method, tableau in methods:
         key = tableau if method == "rosw" else "rk4"
         mp = pack.pack_model(sim, "bench", method=method, tableau=tableau)
-        pack.run_pack(pack.pack_model(sim_params(compose(["sim.duration=0.1"])), "warm",
+        pack.run_pack(pack.pack_model(sim_params(compose(["sim/numerics=reference",
+                                                          "sim.duration=0.1"])), "warm",
                                         method=method, tableau=tableau))
         cpu, wall, (_, _, status, n_jac) = timed(lambda mp=mp: pack.run_pack_stats(mp),
                                                   args.runs)

@@ -40,7 +40,10 @@ WORK = ROOT / "results" / "examples"
 SCENARIO = ["scenario.id=example-r1-d60", "sim.flight.speed=6.0", "sim.flight.weight=3.0",
             "sim.duration=15.0", "sim.seed=2024", "sim/turbulence=severe", "sim/fault=rotor",
             "sim.fault.rotor=1", "sim.fault.degradation=0.6", "sim.fault.onset=5.0",
-            "sim/gust=none"]
+            "sim/gust=none",
+            # the numerics the committed example was made with (the default before issue 19);
+            # a 100 Hz log also needs a step that divides 10 ms
+            "sim/numerics=reference"]
 CHANNELS = [f"strain_out_{i}" for i in range(1, 7)]
 BOOT_US = 187_300_000
 JITTER_S, JITTER_MAX_S = 1e-3, 3e-3

@@ -87,7 +87,7 @@ def test_every_top_group_option_composes(group):
         ("sim.fault.rotor=6", "sim.fault.rotor"),
         ("sim.fault.degradation=0.3", "sim.fault.degradation"),
         ("sim.fault.onset=3", "sim.fault.onset"),
-        ("sim.sensors.fs=20", "sim.sensors.fs"),
+        ("sim.sensors.fs=25", "sim.sensors.fs"),
         ("paths.output=x.parquet", "paths.output"),
         ("sim.rotor.n_radial=10", "sim.rotor.n_radial"),
         ("sim.boom.damping_ratio=0.01", "sim.boom.damping_ratio"),
@@ -135,7 +135,7 @@ def test_schema_rejects_typos_and_wrong_types(override, fragment):
         (["sim.flight.weight=-1"], "sim.flight.weight", "-1", "[2, 4]"),
         (["sim.fault=rotor", "sim.fault.rotor=7"], "sim.fault.rotor", "7", "[1, 6]"),
         (["sim.fault=rotor", "sim.fault.degradation=1.5"], "sim.fault.degradation", "1.5", "[0, 1]"),
-        (["sim.sensors.fs=0"], "sim.sensors.fs", "0", "(0, 500]"),
+        (["sim.sensors.fs=0"], "sim.sensors.fs", "0", "(0, 250]"),
         (["features.window=0.05"], "features.window", "0.05", "[0.1, inf)"),
         (["sim.gust=one_minus_cosine", "sim.gust.hold=-1"], "sim.gust.hold", "-1", "[0, inf)"),
         (["sim.flight.speed=12"], "sim.flight.speed", "12", "[0, 10]"),
@@ -249,3 +249,31 @@ def test_weight_validator_accepts_exactly_two_to_four_kg(w):
 def test_a_missing_value_a_check_reads_is_a_one_line_error_naming_it(key):
     with pytest.raises(ConfigError, match=rf"^{re.escape(key)} is missing \(\?\?\?\)"):
         compose([f"{key}=???"])
+
+
+def test_compose_resolves_only_the_base_interpolations_and_gives_the_whole_resolve_tree():
+    # compose's plain path resolves the base tree's interpolation nodes alone; the tree must be
+    # the one OmegaConf.resolve's whole walk gives (pickled: node types, flags, values)
+    import pickle
+
+    from omegaconf import OmegaConf
+
+    from hexfdi.config import composition as comp
+    from hexfdi.config import normalise_overrides
+    from hexfdi.scenarios import expand_grid
+
+    grid = expand_grid(compose(["grid=table1"]).grid)
+    items = [[*s.overrides(), "grid=table1", f"paths.output=results/x/{s.id}.parquet"]
+             for s in grid[::40]]
+    items += [[f"scenario.id={s.id}", f"monitor.input=results/d/sim/{s.id}.parquet",
+               "monitor.plot=false", "study=d"] for s in grid[5::80]]
+    items += [["sim/vehicle=octocopter"], ["sim/numerics=reference", "sim/integrator=rk4"],
+              ["paths.results=elsewhere", "study=x"]]
+    for ovs in items:
+        ovs = normalise_overrides(ovs)
+        whole, fast = comp._compose_plain(ovs), comp._compose_plain(ovs)
+        assert whole is not None, ovs
+        OmegaConf.resolve(whole[0])
+        comp._resolve_at(fast[0], comp._interpolations(fast[1]))
+        assert pickle.dumps(fast[0]) == pickle.dumps(whole[0]), ovs
+        assert str(compose(ovs).paths.study_dir) == str(whole[0].paths.study_dir)

@@ -160,12 +160,16 @@ def test_numpy_imported_before_hexfdi_is_reported_as_an_unpinned_blas():
 # record keys: the layout fields (hexfdi/sim/layout.py) keep today's configs' hashes and keys
 # -------------------------------------------------------------------------------------------
 
-# what main (e00f02d, before the layout fields existed) computes for the default Table 1 study:
-# config_hash(compose([]), "sim") and the store key of scenario test-fault-r6-d100-v4-m2
-# (results/default/sim/<id>.parquet -> ../../sims/<key>.parquet). A change of a sim default
-# changes both (and re-simulates every store): update them then, deliberately.
+# what main (e00f02d, before the layout fields existed) computed for the default sim section,
+# config_hash(compose([]), "sim"); its numerics are sim/numerics=reference since issue 19 made
+# sim/numerics=fast the default, and that preset keeps the hash. DEFAULT_SIM_HASH and
+# MAIN_R6_D100_KEY are today's default and the store key of scenario test-fault-r6-d100-v4-m2
+# in the default Table 1 study (results/default/sim/<id>.parquet -> ../../sims/<key>.parquet).
+# A change of a sim default changes both (and re-simulates every store): update them then,
+# deliberately.
 MAIN_DEFAULT_SIM_HASH = "bc6236b701047769"
-MAIN_R6_D100_KEY = "bcdc7d3f1f0a27ebaff2"
+DEFAULT_SIM_HASH = "4ccfb951f9017484"  # issue 19: sim/numerics=fast
+MAIN_R6_D100_KEY = "aef52aff8bd75f364ef0"  # issue 19 (before it: bcdc7d3f1f0a27ebaff2)
 TABLE1_STUDY = ["study=default", "grid=table1", "sim.on_divergence=truncate"]
 
 
@@ -179,7 +183,8 @@ def _v1_hash(d):
 def test_the_hexacopter_layout_fields_leave_the_config_hash_as_it_was_before_them():
     from hexfdi.config import compose, config_hash, to_dict
 
-    cfg = compose(["sim/fault=rotor", "sim.fault.rotor=2"])
+    ref = ["sim/numerics=reference"]  # the numerics of every default before issue 19
+    cfg = compose([*ref, "sim/fault=rotor", "sim.fault.rotor=2"])
     sim = to_dict(cfg)["sim"]
     assert sim["vehicle"]["spin"] == [1.0, -1.0, 1.0, -1.0, 1.0, -1.0]
     old = {**sim, "vehicle": {k: v for k, v in sim["vehicle"].items()
@@ -190,7 +195,8 @@ def test_the_hexacopter_layout_fields_leave_the_config_hash_as_it_was_before_the
     assert config_hash(cfg, "sim") == _v1_hash(old)
     whole = to_dict(cfg)
     assert config_hash(cfg) == _v1_hash({**whole, "sim": old})
-    assert config_hash(compose([]), "sim") == MAIN_DEFAULT_SIM_HASH
+    assert config_hash(compose(ref), "sim") == MAIN_DEFAULT_SIM_HASH
+    assert config_hash(compose([]), "sim") == DEFAULT_SIM_HASH
 
 
 def test_a_layout_other_than_the_hexacopters_enters_the_config_hash():

@@ -10,7 +10,8 @@ defaults:
   - fault: none
   - sensors: default
   - integrator: rosw
-  - numerics: null     # sim/numerics=fast: cheaper step and quadrature (conf/sim/numerics/)
+  - numerics: fast     # step, tableau, quadrature, controller rate; sim/numerics=reference: the
+                       # numerics before issue 19 (conf/sim/numerics/, docs/timings.md)
   - _self_
 
 flight:

@@ -37,7 +37,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from hexfdi.config import schema
 from hexfdi.config.schema import SIM_GROUPS, TOP_GROUPS, Config, ConfigError
@@ -140,22 +140,25 @@ def compose(overrides: Sequence[str] = (), validate_config: bool = True) -> Dict
     path is redone by Hydra, so errors carry Hydra's message.
     """
     ovs = normalise_overrides(overrides)
-    cfg = _compose_plain(ovs)
-    if cfg is None:
-        from hydra._internal.config_loader_impl import ConfigLoaderImpl
-        from hydra.errors import HydraException
-        from omegaconf.errors import OmegaConfBaseException
+    plain = _compose_plain(ovs)
+    if plain is not None:  # no override can have added an interpolation: resolve the base's
+        cfg, groups = plain
+        _resolve_at(cfg, _interpolations(groups))
+        return finish_config(cfg, validate_config, resolved=True)
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
 
-        try:
-            split = _split_overrides(ovs)
-            if split is None:
-                cfg = _hydra_compose(ovs)
-            else:
-                groups, values = split
-                cfg = _base_copy(groups)
-                ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
-        except (HydraException, OmegaConfBaseException) as e:
-            raise ConfigError(_one_line(e)) from None
+    try:
+        split = _split_overrides(ovs)
+        if split is None:
+            cfg = _hydra_compose(ovs)
+        else:
+            groups, values = split
+            cfg = _base_copy(groups)
+            ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
+    except (HydraException, OmegaConfBaseException) as e:
+        raise ConfigError(_one_line(e)) from None
     return finish_config(cfg, validate_config)
 
 
@@ -220,9 +223,10 @@ def _plain_overrides(overrides: Sequence[str]) -> tuple[tuple[str, ...],
     return tuple(sorted(groups.values())), values
 
 
-def _compose_plain(overrides: Sequence[str]) -> DictConfig | None:
-    """The composed tree for a list of plain overrides without importing hydra when the base
-    tree is cached, or None (the list is not plain, or an override failed: Hydra redoes it)."""
+def _compose_plain(overrides: Sequence[str]) -> tuple[DictConfig, tuple[str, ...]] | None:
+    """(the composed tree, unresolved; its group selections) for a list of plain overrides,
+    without importing hydra when the base tree is cached, or None (the list is not plain, or an
+    override failed: Hydra redoes it)."""
     from omegaconf.errors import OmegaConfBaseException
 
     plain = _plain_overrides(overrides)
@@ -238,7 +242,57 @@ def _compose_plain(overrides: Sequence[str]) -> DictConfig | None:
             OmegaConf.update(cfg, key, value, merge=True)
     except (OmegaConfBaseException, ValueError, KeyError, TypeError, AttributeError):
         return None
-    return cfg
+    return cfg, groups
+
+
+_INTERPOLATIONS: dict[tuple[str, ...], list[tuple[tuple[Any, ...], Any]]] = {}
+
+
+def _interpolations(groups: tuple[str, ...]) -> list[tuple[tuple[Any, ...], Any]]:
+    """(path of the parent container, key) of every interpolation node of the base tree of
+    ``groups``, in tree order: the only nodes ``OmegaConf.resolve`` changes in a tree that
+    plain overrides (whose values hold no ``${``) were applied to."""
+    if groups not in _INTERPOLATIONS:
+        found: list[tuple[tuple[Any, ...], Any]] = []
+
+        def walk(node: Any, path: tuple[Any, ...]) -> None:
+            keys = node.keys() if isinstance(node, DictConfig) else range(len(node))
+            for k in keys:
+                child = node._get_child(k)
+                if child._is_interpolation():
+                    found.append((path, k))
+                elif isinstance(child, (DictConfig, ListConfig)) and not child._is_none() \
+                        and not child._is_missing():
+                    walk(child, (*path, k))
+
+        walk(_base_copy(groups), ())
+        _INTERPOLATIONS[groups] = found
+    return _INTERPOLATIONS[groups]
+
+
+def _resolve_at(cfg: DictConfig, nodes: list[tuple[tuple[Any, ...], Any]]) -> None:
+    """``OmegaConf.resolve(cfg)`` for a tree whose interpolations can only sit at ``nodes``
+    (:func:`_interpolations`): each is resolved by omegaconf's own step of ``resolve``
+    (``omegaconf._impl._resolve_container_value``, a private function: an omegaconf upgrade
+    must pass tests/test_config.py, which compares the pickled trees of a sample of Table 1,
+    monitor and other configurations with the whole walk's; all 1,514 Table 1 and monitor
+    configurations were pickle-identical when this was written), so the tree is the one the
+    whole walk gives; the walk itself, a third of a compose's time, is skipped. A node an override
+    replaced by a plain value is no interpolation any more and stays as it is."""
+    from omegaconf._impl import _resolve_container_value
+
+    def has(node: Any, k: Any) -> bool:
+        return k in node if isinstance(node, DictConfig) else 0 <= k < len(node)
+
+    for path, key in nodes:
+        parent: Any = cfg
+        for k in path:
+            if not isinstance(parent, (DictConfig, ListConfig)) or not has(parent, k):
+                parent = None
+                break
+            parent = parent._get_child(k)
+        if isinstance(parent, (DictConfig, ListConfig)) and has(parent, key):
+            _resolve_container_value(parent, key)
 
 
 def _hydra_compose(overrides: Sequence[str]) -> DictConfig:
@@ -337,10 +391,13 @@ def _compose_key(groups: tuple[str, ...]) -> str:
     return h.hexdigest()[:20]
 
 
-def finish_config(cfg: DictConfig, validate_config: bool = True) -> DictConfig:
-    """Resolve (no interpolations left), make read-only and validate a composed tree: the last
-    step of ``compose`` and of every faster path that builds the same tree."""
-    OmegaConf.resolve(cfg)
+def finish_config(cfg: DictConfig, validate_config: bool = True,
+                  resolved: bool = False) -> DictConfig:
+    """Resolve (no interpolations left; ``resolved``: the caller did), make read-only and
+    validate a composed tree: the last step of ``compose`` and of every faster path that builds
+    the same tree."""
+    if not resolved:
+        OmegaConf.resolve(cfg)
     OmegaConf.set_readonly(cfg, True)
     if validate_config:
         validate(cfg)

@@ -295,9 +295,10 @@ class SensorsConfig:
 
 @dataclass
 class IntegratorConfig:
-    # rosw: Rosenbrock-W (rosw_tableau: ROS34PW2, L-stable, the default; ROS3Pw, 3 stages,
-    # A-stable, order 2 with our W; ROS2), inflow states linearly implicit, rigid body and
-    # motors explicit; rk4: classical RK4 with automatic sub-steps (the reference, ~3.5x slower).
+    # rosw: Rosenbrock-W (rosw_tableau: ROS34PW2, L-stable; ROS3Pw, 3 stages, A-stable, order 2
+    # with our W, the default through conf/sim/numerics/fast.yaml; ROS2), inflow states
+    # linearly implicit, rigid body and motors explicit; rk4: classical RK4 with automatic
+    # sub-steps (the reference, ~3.5x slower).
     # Booms are propagated exactly (ZOH) in both. See hexfdi/sim/integrators.py.
     method: str = param("rosw", choices=("rosw", "rk4"))
     # Rosenbrock-W tableau (hexfdi/sim/integrators.py ROSW_METHODS): ros3pw (3 stages),

@@ -58,13 +58,16 @@ reaction up to (I0/m)₁·ΔT ≈ 1.1 ΔT, decaying in 1/(ζω₁) ≈ 85 ms; it
 1 % of T. So one-way coupling is accurate for the mean response but drops that ringing; prefer
 ``boom.coupling = two_way`` (the correction is a few dozen flops per step).
 
-Step size: the booms take the global step (dt = 2 ms, conf/sim/integrator/rk4.yaml) although
-ω₂·dt = 19 (f₂ = 1.49 kHz). The propagation is exact for held loads, and |eig Φ| = exp(−ζω dt) < 1
+Step size: the booms take the global step (dt = 4 ms by default, sim/numerics=fast; 2 ms with
+sim/numerics=reference) although ω₂·dt = 38 (19 at 2 ms; f₂ = 1.49 kHz).
+The propagation is exact for held loads, and |eig Φ| = exp(−ζω dt) < 1
 for every dt, so it is unconditionally stable; the only error is the load hold. Measured
 (benchmarks/bench_boom.py; tests/sim/test_boom.py::test_half_step_run_changes_root_strain_...):
 against a 1 ms run, the root strain differs by 0.15 % of the signal with loads held from the step
 start and by 0.03 % with the Simpson (RK4-stage) mean of the loads, for hover thrust ± 20 % with
-content up to 5 Hz (timings: docs/architecture.md "Simulator timings").
+content up to 5 Hz (timings: docs/architecture.md "Simulator timings"). The default step is 4 ms
+(sim/numerics=fast, issue 19); what the whole model's 4 ms step changes in the 10 Hz strain is
+measured against RK4 in docs/timings.md (benchmarks/bench_numerics.py).
 
 Neglected: Coriolis 2ω×u̇ and the ω̇×u, ω×(ω×u) terms in the boom loads (u̇ ≤ 0.05 m/s even while
 ringing after a thrust step, i.e. ≤ 0.2 m/s² at |ω| = 2 rad/s against the ≈ 30 m/s² elastic

@@ -23,12 +23,15 @@ h = 2 ms.
     (``slow_stiffness``) needs them: n_sub = 1 at dt = 2 ms. Accuracy against RK4 at
     h = 0.25 ms, stability at omega_max and in a 10 m/s vertical gust:
     tests/sim/test_integrator.py.
-    sim.integrator.rosw_tableau selects the tableau (``ROSW_METHODS``): "ros34pw2" (default),
+    sim.integrator.rosw_tableau selects the tableau (``ROSW_METHODS``): "ros34pw2",
     "ros3pw" (ROS3Pw, 3 stages) or "ros2". ROS3Pw is order 3 only for W = J + O(h); here W
     omits the inflow ↔ body coupling, so it is order 2 (its explicit rows are a 2nd-order RK,
     stability radius 2.0, n_sub = 1), A-stable with |R| = 0.33 at the inflow's |λ|h ≈ 5.4 and
-    R(−∞) = −0.73 (not L-stable); it errs 4.6× more than ROS34PW2 against a fine reference, so
-    ROS34PW2 stays the default (figures and timings: docs/architecture.md "Simulator timings").
+    R(−∞) = −0.73 (not L-stable); it errs 4.6× more than ROS34PW2 against a fine reference at
+    one step. The default numerics (conf/sim/numerics/fast.yaml, issue 19) are nevertheless
+    ROS3Pw at 4 ms: what the study reads, the 10 Hz root strain, changes by an rms of at most
+    0.29 σ_n against RK4 on the training cases measured, at 2.1× the speed of ROS34PW2 at 2 ms
+    (sim/numerics=reference; benchmarks/bench_numerics.py, docs/timings.md).
   * "rk4": classical RK4 in n_sub equal sub-steps with |λ|max·h ≤ 2.5 (``inflow_stiffness`` at
     trim scaled to omega_max, ``rk4_substeps``): n_sub = 3 at dt = 2 ms (it diverged at 0.13 s
     without sub-steps). The reference for "rosw"; 3.5× slower.

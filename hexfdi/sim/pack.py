@@ -141,7 +141,8 @@ def _noise_grid(noise_dt, dt: float) -> tuple[int, int]:
 
 
 def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method=None,
-               n_sub=None, n_jac: int = N_JAC_DEFAULT, tableau=None) -> ModelPack:
+               n_sub=None, n_jac: int = N_JAC_DEFAULT, tableau=None,
+               tables=None) -> ModelPack:
     """Pack a ``SimConfig`` into arrays: initial trim state, controller schedule at the run's
     weight, turbulence noise for the whole record, gust, faults and booms.
 
@@ -149,7 +150,8 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     reference); None reads sim.integrator.method. n_sub: sub-steps per dt (None: the automatic
     stability bound, ``rk4_substeps`` / ``rosw_substeps``). n_jac: steps between inflow-Jacobian
     refreshes (rosw). tableau: the Rosenbrock-W method (``ROSW_METHODS``); None reads
-    sim.integrator.rosw_tableau."""
+    sim.integrator.rosw_tableau. tables: ``quasi_steady.rotor_tables(sim)`` when the caller
+    already has them (the batch reuses them across scenarios)."""
     dt = float(sim.integrator.dt)
     n_steps = _steps("sim.duration / sim.integrator.dt", sim.duration / dt)
     n_ctrl = _steps("sim.controller.rate", 1.0 / (sim.controller.rate * dt))
@@ -158,7 +160,7 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
         raise ConfigError(f"sim.duration = {sim.duration:g} s is not a whole number of output "
                           f"samples at sim.sensors.fs = {sim.sensors.fs:g} Hz")
     weight = float(sim.flight.weight)
-    qs = QuasiSteadyVehicle(sim, weight)
+    qs = QuasiSteadyVehicle(sim, weight, tables=tables)
     af = qs.airframe
     if schedule is None:
         schedule = design_schedule(sim)

@@ -84,10 +84,13 @@ class QuasiSteadyVehicle:
     """The BET/Peters–He vehicle with the inflow at its steady state and no wind (for trim and
     linearisation). ``loads`` warm-starts the inflow from the previous call."""
 
-    def __init__(self, sim, weight: float, tol: float = 1e-12, max_iter: int = 400):
+    def __init__(self, sim, weight: float, tol: float = 1e-12, max_iter: int = 400,
+                 tables: tuple[np.ndarray, np.ndarray] | None = None):
+        """``tables``: ``rotor_tables(sim)`` when the caller already has them (a batch builds
+        them once per rotor configuration)."""
         self.sim = sim
         self.airframe = pack_airframe(sim.vehicle, sim.rotor, weight)
-        self.rp, self.tab = rotor_tables(sim)
+        self.rp, self.tab = rotor_tables(sim) if tables is None else tables
         self.n_x = int(rotor.n_inflow_states(self.tab))
         self.tol, self.max_iter = tol, max_iter
         self._x = momentum_inflow_guess(sim, weight, self.n_x)

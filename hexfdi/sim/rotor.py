@@ -45,8 +45,8 @@ analytic Jacobian (integrators.py, Rosenbrock-W); it matches central differences
 Quadrature layout: element-major tables (e = k_ψ·n_r + i) hold r̄, θ, chord·Gauss weight, sinψ,
 cosψ and the wind-frame inflow basis Φ_k(e) = φ_k(r̄_i)·T_k(ψ), so the induced inflow is λ = Φᵀα,
 the element loop is one vectorisable pass and τ_k ∝ Σ_e Φ_k(e) dF_z(e). Measured against a dense
-24×48 grid at 8 m/s (benchmarks/bench_rotor.py): the default 8×12 is within 0.03 % in T and Q and
-0.3 % in the hub moment.
+24×48 grid at 8 m/s (benchmarks/bench_rotor.py): the default 8×8 (sim/numerics=fast) is within
+0.03 % in T and Q and 0.3 % in the hub moment, as is 8×12 (sim/numerics=reference).
 
 No ``fastmath`` (reassociation, FMA contraction): records must be bit-identical across
 machines (issue 18; timings in docs/architecture.md "Simulator timings"). Every element loop

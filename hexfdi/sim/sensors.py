@@ -20,9 +20,10 @@ Public API::
 
 Phase of the block mean: the sample at t_k = t0 + k/fs (k = 1, 2, …) is the mean of the full-rate
 samples with t in (t_k − 1/fs, t_k]; for full-rate step dt it lags the signal by (1/fs − dt)/2
-(49 ms at 10 Hz and dt = 2 ms). Its response is the discrete Dirichlet kernel
-|sin(π f/fs)/(n sin(π f dt))|, n = 1/(fs dt): nulls at multiples of fs, 1/(π f/fs) envelope, so
-the 93 Hz boom mode is attenuated to 3 % where plain sampling would alias it at full amplitude.
+(48 ms at 10 Hz and the default dt = 4 ms; 49 ms at 2 ms). Its response is the discrete
+Dirichlet kernel |sin(π f/fs)/(n sin(π f dt))|, n = 1/(fs dt): nulls at multiples of fs,
+1/(π f/fs) envelope, so the 93 Hz boom mode is attenuated to 3.5 % (3 % at 2 ms) where plain
+sampling would alias it at full amplitude.
 
 Noise levels are rms *at the output rate fs* (the config's convention). A sensor with white noise
 density N (one-sided, per √Hz) sampled fast and block-averaged to fs has σ = N·sqrt(fs/2)

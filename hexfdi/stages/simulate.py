@@ -39,7 +39,7 @@ from hexfdi.atomic import atomic_path
 from hexfdi.config import sim_params, to_dict
 from hexfdi.io import write_record
 from hexfdi.scenarios import scenario_metadata
-from hexfdi.sim import controller
+from hexfdi.sim import controller, quasi_steady
 from hexfdi.sim.controller import Schedule
 from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
 from hexfdi.sim.simulate import simulate_detailed
@@ -177,20 +177,39 @@ def design_schedule(sim) -> Schedule:
 
 _TRIMS: dict[str, TrimPoint] = {}
 _TRIMS_MAX = 64
+_TABLES: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+_TABLES_MAX = 16
+
+
+def _cache_key(*parts) -> str:
+    """The in-process cache key of the config parts a cached result depends on."""
+    return json.dumps([dataclasses.asdict(p) if dataclasses.is_dataclass(p) else p
+                       for p in parts], sort_keys=True, default=str)
+
+
+def rotor_tables(sim) -> tuple[np.ndarray, np.ndarray]:
+    """``quasi_steady.rotor_tables(sim)`` (the rotor's packed parameters and quadrature tables,
+    7–8 ms to build) from the in-process cache when this rotor and air density were built
+    before; copies, so no caller shares arrays."""
+    key = _cache_key(sim.rotor, float(sim.vehicle.rho))
+    if key not in _TABLES:
+        if len(_TABLES) >= _TABLES_MAX:
+            _TABLES.clear()
+        _TABLES[key] = quasi_steady.rotor_tables(sim)
+    rp, tab = _TABLES[key]
+    return rp.copy(), tab.copy()
 
 
 def trim_point(sim) -> TrimPoint:
     """The trim of ``sim`` (what ``pack.pack_model`` solves), from the in-process cache when this
     vehicle, rotor and flight state were trimmed before; a copy, so no caller shares arrays."""
     f = sim.flight
-    key = json.dumps([dataclasses.asdict(sim.vehicle), dataclasses.asdict(sim.rotor),
-                      float(f.weight), float(f.speed), float(f.heading)], sort_keys=True,
-                     default=str)
+    key = _cache_key(sim.vehicle, sim.rotor, float(f.weight), float(f.speed), float(f.heading))
     if key not in _TRIMS:
         if len(_TRIMS) >= _TRIMS_MAX:
             _TRIMS.clear()
-        _TRIMS[key] = solve_trim(QuasiSteadyVehicle(sim, float(f.weight)), float(f.speed),
-                                 float(f.heading))
+        qs = QuasiSteadyVehicle(sim, float(f.weight), tables=rotor_tables(sim))
+        _TRIMS[key] = solve_trim(qs, float(f.speed), float(f.heading))
     return copy.deepcopy(_TRIMS[key])
 
 
@@ -203,7 +222,9 @@ def run(cfg) -> int:
     """``hexfdi simulate <overrides>``: simulate and write ``paths.output`` (one Parquet; with
     sim.sensors.full_rate also ``<stem>.full.parquet``)."""
     sim = sim_params(cfg)
-    res = simulate_detailed(cfg, schedule=design_schedule(sim), trim=trim_point(sim))
+    # the SimConfig itself (simulate_detailed would convert cfg.sim once more) and its id
+    res = simulate_detailed(sim, str(cfg.scenario.id), schedule=design_schedule(sim),
+                            trim=trim_point(sim), tables=rotor_tables(sim))
     out = Path(str(cfg.paths.output))
     meta = scenario_metadata(cfg)
     meta["status"] = res.status

@@ -153,12 +153,13 @@ def test_default_simulate_output_lies_under_results():
 
 @pytest.mark.parametrize("overrides, key, words", [
     (["sim.integrator.dt=-0.002"], "sim.integrator.dt", "(0, 0.01]"),
-    (["sim.integrator.dt=0.003"], "sim.controller.rate", "1/sim.integrator.dt = 333.333 Hz"),
+    (["sim.integrator.dt=0.003", "sim.controller.rate=500"], "sim.controller.rate",
+     "1/sim.integrator.dt = 333.333 Hz"),
     (["sim.integrator.dt=0.004", "sim.controller.rate=250", "sim.sensors.fs=100"],
      "sim.sensors.fs", "whole number"),
-    (["sim.controller.rate=300"], "sim.controller.rate", "whole number"),
+    (["sim.controller.rate=200"], "sim.controller.rate", "whole number"),
     (["sim.controller.rate=1000"], "sim.controller.rate", "at most the integrator rate"),
-    (["sim.sensors.fs=-500"], "sim.sensors.fs", "(0, 500]"),
+    (["sim.sensors.fs=-500"], "sim.sensors.fs", "(0, 250]"),
     (["sim.sensors.fs=30"], "sim.sensors.fs", "whole number"),
     (["sim.duration=4.05"], "sim.duration", "whole number of output samples"),
     (["sim.fault=rotor", "sim.fault.onset=50", "sim.duration=5"], "sim.fault.onset", "[0, 5)"),

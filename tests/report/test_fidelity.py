@@ -31,18 +31,22 @@ def test_catalogue_composes_every_variant(v):
 def test_catalogue_covers_every_hypothesis_with_the_briefed_overrides():
     by = {v.name: v for v in CATALOGUE}
     # two series: the defaults before the H5 decision (hub loads on the booms), and the decided
-    # defaults (thrust-only booms, = reports/default/), each variant one change against its base
-    old, new = "sim.boom.tip_loads=all", "sim.boom.tip_loads=thrust"
-    assert CATALOGUE[0].name == "baseline" and CATALOGUE[0].overrides == (old,)
-    assert by["h5-no-hub-loads"].overrides == (new,)
+    # defaults (thrust-only booms), each variant one change against its base; every variant but
+    # h8 spells out the numerics it ran with (the defaults until issue 19: sim/numerics=reference)
+    old, new, ref = "sim.boom.tip_loads=all", "sim.boom.tip_loads=thrust", "sim/numerics=reference"
+    assert CATALOGUE[0].name == "baseline" and CATALOGUE[0].overrides == (ref, old)
+    assert by["h5-no-hub-loads"].overrides == (ref, new)
     assert {v.hypothesis for v in CATALOGUE} == set(range(9))
     assert by["h8-numerics-fast"].overrides == (new, "sim/numerics=fast")
-    assert by["h1-length-0p6096"].overrides == (old, "sim.turbulence.scale_length_override=0.6096")
-    assert by["h6-noise-0"].overrides == (new, "sim.sensors.strain_noise=0.0")
-    assert by["h6-no-anti-alias"].overrides == (new, "sim.sensors.anti_alias=none")
-    assert all(v.overrides[0] in (old, new) for v in CATALOGUE if "h1h" not in v.name)
+    assert by["h1-length-0p6096"].overrides == (ref, old,
+                                                "sim.turbulence.scale_length_override=0.6096")
+    assert by["h6-noise-0"].overrides == (ref, new, "sim.sensors.strain_noise=0.0")
+    assert by["h6-no-anti-alias"].overrides == (ref, new, "sim.sensors.anti_alias=none")
+    rest = [v for v in CATALOGUE if v.hypothesis != 8]
+    assert all(v.overrides[0] == ref for v in rest)
+    assert all(v.overrides[1] in (old, new) for v in rest if "h1h" not in v.name)
     assert all(o.startswith(("model.", "features.")) for v in CATALOGUE if v.hypothesis == 7
-               for o in v.overrides[1:])
+               for o in v.overrides[2:])
 
 
 def test_a_wrong_key_fails_loudly_naming_the_variant(capsys, tmp_path):

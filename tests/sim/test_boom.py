@@ -500,7 +500,7 @@ def _run_smooth(dt, T_end, phases, average=True):
 @pytest.mark.parametrize("average", [True, False])
 def test_half_step_run_changes_root_strain_by_less_than_one_percent(average):
     phases = np.random.default_rng(3).uniform(0, 2 * np.pi, 8)
-    dt = 2e-3  # the project's global step (conf/sim/integrator/rk4.yaml)
+    dt = 2e-3  # the reference numerics' step (sim/numerics=reference; the default is 4 ms)
     e1 = _run_smooth(dt, 1.0, phases, average)
     e2 = _run_smooth(dt / 2, 1.0, phases, average)[::2]
     diff = np.max(np.abs(e1[1:] - e2[1:])) / np.max(np.abs(e2))

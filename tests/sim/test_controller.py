@@ -114,21 +114,14 @@ def test_integrators_are_held_while_their_channel_is_given_up():
     assert np.array_equal(_rates(MIX_CLIPPED | MIX_UNREALISED, e), [0.0, 0.0, 0.0, 0.0])
 
 
-@pytest.mark.parametrize("rotor,opposite", [(1, 4), (2, 5), (6, 3)])
-def test_five_rotor_trim_exists_inside_the_limits(rotor, opposite):
-    """McKay et al. (peers.md §4.6): with a front or front-side rotor stopped the classical
-    hexacopter trims in forward flight with the opposite rotor slowed. 6 m/s, 3 kg, channels
-    (Ω0 ΩR ΩP ΩY) and φ, θ solved with Ω_rotor = 0: measured rotor speeds (rad/s)
-    rotor 1 → [0, 652, 660, 203, 659, 651], 2 → [649, 0, 672, 666, 182, 643],
-    6 → [645, 656, 100, 679, 669, 0] (healthy 518–559). For rotor 6 the trim is not unique:
-    scipy's hybrid solver lands on a second one with rotor 3 at 19 rad/s (its thrust is nearly
-    flat in Ω at μ ≈ 3); the closed loop settles at the 100 rad/s one."""
+def _five_rotor_trim(overrides, rotor, guess=None):
+    """(unknowns, max residual, rotor speeds) of the 5-rotor trim at 6 m/s, 3 kg."""
     from scipy.optimize import root
 
     from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
     from hexfdi.sim.trim import accelerations, solve_trim, trim_state
 
-    qs = QuasiSteadyVehicle(sim_params(compose([])), 3.0)
+    qs = QuasiSteadyVehicle(sim_params(compose(overrides)), 3.0)
     M = qs.airframe.mixer
     tp = solve_trim(qs, 6.0)
     scale = np.array([tp.controls[0], 10.0, 10.0, 10.0, 0.1, 0.1])
@@ -142,12 +135,32 @@ def test_five_rotor_trim_exists_inside_the_limits(rotor, opposite):
         x = trim_state(6.0, y[4] * scale[4], y[5] * scale[5])
         return accelerations(qs, x, omega_of(y))[6:12] / np.array([9.81] * 3 + [10.0] * 3)
 
-    sol = root(residual, np.concatenate([tp.controls, [tp.phi, tp.theta]]) / scale, tol=1e-12)
-    assert np.abs(residual(sol.x)).max() < 1e-8
-    om = omega_of(sol.x)
-    alive = np.delete(om, rotor - 1)
-    assert alive.min() > 0.0 and alive.max() < 940.0
-    assert np.argmin(om + 1e6 * (np.arange(6) == rotor - 1)) == opposite - 1
+    y0 = np.concatenate([tp.controls, [tp.phi, tp.theta]]) / scale if guess is None else guess
+    sol = root(residual, y0, tol=1e-12)
+    return sol.x, float(np.abs(residual(sol.x)).max()), omega_of(sol.x)
+
+
+@pytest.mark.parametrize("rotor,opposite", [(1, 4), (2, 5), (6, 3)])
+def test_five_rotor_trim_exists_inside_the_limits(rotor, opposite):
+    """McKay et al. (peers.md §4.6): with a front or front-side rotor stopped the classical
+    hexacopter trims in forward flight with the opposite rotor slowed. 6 m/s, 3 kg, channels
+    (Ω0 ΩR ΩP ΩY) and φ, θ solved with Ω_rotor = 0: measured rotor speeds (rad/s) at the
+    reference numerics' 8 × 12 blade points
+    rotor 1 → [0, 652, 660, 203, 659, 651], 2 → [649, 0, 672, 666, 182, 643],
+    6 → [645, 656, 100, 679, 669, 0] (healthy 518–559). For rotor 6 the trim is not unique:
+    scipy's hybrid solver lands on a second one with rotor 3 at 19 rad/s (its thrust is nearly
+    flat in Ω at μ ≈ 3); the closed loop settles at the 100 rad/s one. With the default 8 × 8
+    points the same trims exist (the rotor speeds agree to the rad/s); for rotor 6 the solver
+    started from the healthy trim wanders off, so it starts from the 8 × 12 solution there."""
+    ref = ["sim/numerics=reference"]
+    x_ref, res_ref, om_ref = _five_rotor_trim(ref, rotor)
+    x, res, om = _five_rotor_trim([], rotor, None if rotor != 6 else x_ref)
+    for r, o in ((res_ref, om_ref), (res, om)):
+        assert r < 1e-8
+        alive = np.delete(o, rotor - 1)
+        assert alive.min() > 0.0 and alive.max() < 940.0
+        assert np.argmin(o + 1e6 * (np.arange(6) == rotor - 1)) == opposite - 1
+    assert np.abs(om - om_ref).max() < 2.0
 
 
 def _law(x12, cmd=(6.0, 0.0, -5.0, 0.0, 0.0)):

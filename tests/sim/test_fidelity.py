@@ -400,14 +400,14 @@ def test_soft_stiff_and_pid_controllers_trim_and_fly_in_severe_turbulence(contro
 
 def test_nonlinear_speed_step_is_faster_with_the_stiffer_controller():
     """Calm air, 6 → 7 m/s at 2 s (the 2 m/s² reference rate limit ramps it over 0.5 s),
-    sampled at 100 Hz: the time to 90 % of the step orders soft > default > stiff, as on the
-    linear model. Measured 0.56 / 0.52 / 0.45 s; overshoot 0.06 / 0.26 / 0.59 m/s (the pitch
-    feed-forward of the ramp adds to the stiffer loop)."""
+    sampled at 125 Hz: the time to 90 % of the step orders soft > default > stiff, as on the
+    linear model. Measured 0.55 / 0.52 / 0.45 s; overshoot 0.06 / 0.26 / 0.59 m/s at the default
+    numerics (the pitch feed-forward of the ramp adds to the stiffer loop)."""
     t90 = {}
     for c in CONTROLLERS:
         df = _sim(f"sim/controller={c}", "sim/turbulence=none", "sim.duration=5",
                   "sim.flight.speed_final=7", "sim.flight.speed_change_time=2",
-                  "sim.sensors.fs=100")
+                  "sim.sensors.fs=125")
         late = df[df.t > 2.0]
         t90[c] = float(late.t[late.u > 6.9].iloc[0]) - 2.0
     assert t90["lqr_soft"] > t90["lqr_scheduled"] + 0.02 > t90["lqr_stiff"] + 0.04, t90

@@ -2,6 +2,10 @@
 
 The reference is the classical RK4 of the same loop with 8 sub-steps per 2 ms step (h = 0.25 ms,
 |λ|h ≤ 0.7 for the stiffest inflow mode), i.e. the previous method at a quarter of its step.
+The tableau tests run at the reference numerics (``sim/numerics=reference``: 2 ms, 8 × 12 blade
+points, controller 500 Hz); the default numerics (``sim/numerics=fast``: ROS3Pw at 4 ms, 8 × 8,
+250 Hz) are tested against the same RK4 at their own step and quadrature, and against the
+reference numerics' RK4, at the end.
 """
 
 import dataclasses
@@ -34,13 +38,16 @@ SCENARIOS = {
 }
 
 
+REFERENCE = ["sim/numerics=reference"]
+
+
 @pytest.fixture(scope="module")
 def schedule():
-    return design_schedule(sim_params(compose([])))
+    return design_schedule(sim_params(compose(REFERENCE)))
 
 
-def _sim(overrides):
-    return sim_params(compose(list(overrides)))
+def _sim(overrides, numerics=REFERENCE):
+    return sim_params(compose([*numerics, *overrides]))
 
 
 def _run(sim, schedule, **kw):
@@ -394,3 +401,42 @@ def test_ros3pw_matches_small_step_rk4_at_the_10_hz_outputs(schedule, scenario):
     for group, cols in GROUPS.items():
         # measured ≤ 3.1e-3 (body rates, severe turbulence); ROS34PW2 ≤ 1.5e-3
         assert _rel_err(rec, ref, cols) < 5e-3, group
+
+
+# ---- the default numerics (sim/numerics=fast: ROS3Pw at 4 ms, 8 × 8 blade points, 250 Hz) -------
+
+STRAIN_OUT = [c for c in COLS if c.startswith("strain_out_")]
+
+
+@pytest.fixture(scope="module")
+def default_schedule():
+    return design_schedule(sim_params(compose([])))
+
+
+@pytest.mark.parametrize("scenario", ["severe_turbulence", "rotor1_fault_50"])
+def test_default_numerics_match_small_step_rk4_at_their_own_step_and_quadrature(
+        default_schedule, scenario):
+    # the integrator's error alone: RK4 at h = 0.25 ms with the same 8 × 8 quadrature and
+    # controller rate
+    sim = _sim(SCENARIOS[scenario], numerics=[])
+    assert (sim.integrator.dt, sim.integrator.rosw_tableau, sim.rotor.n_azimuth) == \
+        (0.004, "ros3pw", 8)
+    ref, _ = _run(sim, default_schedule, method="rk4", n_sub=16)
+    rec, mp = _run(sim, default_schedule, method="rosw")
+    assert int(mp.opts[state.LO_N_SUB]) == 1  # one 3-stage step per 4 ms
+    for group, cols in GROUPS.items():
+        assert _rel_err(rec, ref, cols) < 1e-2, group  # measured ≤ 7.2e-3 (body rates)
+
+
+@pytest.mark.parametrize("scenario", ["severe_turbulence", "rotor1_fault_50"])
+def test_default_numerics_change_the_root_strain_by_less_than_the_gauge_noise(
+        schedule, default_schedule, scenario):
+    # issue 19's criterion, on the noise-free strain: against the reference numerics' RK4
+    # (2 ms in 8 sub-steps, 8 × 12 points, 500 Hz) the rms change of each boom's 10 Hz
+    # out-of-plane strain stays well below the gauge noise sigma_n (measured ≤ 0.16 sigma_n)
+    sim = _sim(SCENARIOS[scenario], numerics=[])
+    rec, _ = _run(sim, default_schedule, method="rosw")
+    ref, _ = _run(_sim(SCENARIOS[scenario]), schedule, method="rk4", n_sub=8)
+    idx = [COLS.index(c) for c in STRAIN_OUT]
+    rms = np.sqrt(np.mean((rec[:, idx] - ref[:, idx]) ** 2, axis=0))
+    assert rms.max() < 0.5 * sim.sensors.strain_noise, rms

@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _params import sensor_params  # noqa: E402
 
 G = 9.81
-DT = 2e-3  # the project's integrator step
+DT = 2e-3  # the reference numerics' integrator step (sim/numerics=reference; the default is 4 ms)
 
 
 def full_rate(T_end=10.0, dt=DT):

@@ -31,7 +31,7 @@ def test_same_seed_and_id_reproduce_bit_for_bit(short):
 
 
 def test_divergence_names_time_and_state():
-    with pytest.raises(SimulationDiverged, match=r"t = 0\.0020 s: state omega_1"):
+    with pytest.raises(SimulationDiverged, match=r"t = 0\.0040 s: state omega_1"):  # 1st step
         simulate(compose(["sim.duration=1", "sim.integrator.divergence_limit=100"]))
 
 
@@ -125,8 +125,10 @@ def test_lost_vehicle_raises_by_default_and_truncates_on_request():
                                      "sim.sensors.full_rate=true"]))
     assert "state X" in res.status
     t_loss = float(res.status.split("t = ")[1].split(" s")[0])
-    # the whole 0.1 s intervals (50 steps of 2 ms) whose samples all precede the diverged state
-    assert len(res.record) == (round(t_loss / 0.002) - 1) // 50
+    # the whole 0.1 s intervals (n_block steps of dt) whose samples all precede the diverged state
+    dt = float(compose(base).sim.integrator.dt)
+    n_block = round(1.0 / (float(compose(base).sim.sensors.fs) * dt))
+    assert len(res.record) == (round(t_loss / dt) - 1) // n_block
     assert res.record["t"].iloc[-1] < t_loss
     assert np.isfinite(res.record.drop(columns="fault_active").to_numpy(float)).all()
     assert res.full["t"].iloc[-1] == pytest.approx(res.record["t"].iloc[-1])
