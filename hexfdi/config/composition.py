@@ -282,16 +282,23 @@ def _resolve_at(cfg: DictConfig, nodes: list[tuple[tuple[Any, ...], Any]]) -> No
     from omegaconf._impl import _resolve_container_value
 
     def has(node: Any, k: Any) -> bool:
-        return k in node if isinstance(node, DictConfig) else 0 <= k < len(node)
+        # the key is there: without resolving its value, which ``k in node`` does (half of this
+        # function's time); a None or missing container holds nothing to resolve
+        if not isinstance(node, (DictConfig, ListConfig)) or node._is_none() \
+                or node._is_missing() or node._is_interpolation():
+            return False
+        if isinstance(node, DictConfig):
+            return k in node._content
+        return 0 <= k < len(node)
 
     for path, key in nodes:
         parent: Any = cfg
         for k in path:
-            if not isinstance(parent, (DictConfig, ListConfig)) or not has(parent, k):
+            if not has(parent, k):
                 parent = None
                 break
             parent = parent._get_child(k)
-        if isinstance(parent, (DictConfig, ListConfig)) and has(parent, key):
+        if has(parent, key):
             _resolve_container_value(parent, key)
 
 

@@ -142,7 +142,7 @@ def _noise_grid(noise_dt, dt: float) -> tuple[int, int]:
 
 def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method=None,
                n_sub=None, n_jac: int = N_JAC_DEFAULT, tableau=None,
-               tables=None) -> ModelPack:
+               tables=None, booms=None) -> ModelPack:
     """Pack a ``SimConfig`` into arrays: initial trim state, controller schedule at the run's
     weight, turbulence noise for the whole record, gust, faults and booms.
 
@@ -151,7 +151,9 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     stability bound, ``rk4_substeps`` / ``rosw_substeps``). n_jac: steps between inflow-Jacobian
     refreshes (rosw). tableau: the Rosenbrock-W method (``ROSW_METHODS``); None reads
     sim.integrator.rosw_tableau. tables: ``quasi_steady.rotor_tables(sim)`` when the caller
-    already has them (the batch reuses them across scenarios)."""
+    already has them (the batch reuses them across scenarios); booms: ``boom.pack_boom`` of
+    sim's booms at this step, likewise (its Ritz modes and exact discretisation are about
+    18 ms a record)."""
     dt = float(sim.integrator.dt)
     n_steps = _steps("sim.duration / sim.integrator.dt", sim.duration / dt)
     n_ctrl = _steps("sim.controller.rate", 1.0 / (sim.controller.rate * dt))
@@ -177,8 +179,12 @@ def pack_model(sim, scenario_id: str = "adhoc", schedule=None, trim=None, method
     y0[2] = -float(sim.flight.altitude)
     y0[I_OMEGA:i_in] = trim.omega
     y0[i_in:n_rk] = trim.loads.inflow.ravel()
-    bp = boom.BoomParams.from_config(sim.boom, sim.vehicle)
-    bpk = boom.pack_boom(bp, dt, layout)
+    if booms is None:
+        booms = boom.pack_boom(boom.BoomParams.from_config(sim.boom, sim.vehicle), dt, layout)
+    elif booms.dt != dt or booms.geom.shape[0] != layout.n_booms:
+        raise ValueError(f"booms: packed for dt = {booms.dt:g} s and {booms.geom.shape[0]} "
+                         f"booms, the run has dt = {dt:g} s and {layout.n_booms}")
+    bpk = booms
     # booms at their static deflection under the trim loads (no start-up transient)
     f_cg = trim.loads.force_b / af.mass
     Q0 = np.zeros(boom.N_DM * layout.n_booms)

@@ -148,14 +148,14 @@ def _first_lost_sample(rec: np.ndarray, altitude: float, cols: list[str]):
 
 
 def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None,
-                      trim=None, tables=None) -> SimResult:
+                      trim=None, tables=None, booms=None) -> SimResult:
     """Run one scenario: ``cfg`` is a composed config (``hexfdi.config.compose``) or a SimConfig.
 
     ``scenario_id`` defaults to cfg.scenario.id (or "adhoc"); with sim.seed it seeds the
     turbulence and the sensor noise, so the same (seed, id) reproduces the record bit for bit.
-    ``schedule`` / ``trim`` / ``tables``: the controller schedule, the trim point and the rotor
-    tables of ``cfg`` when the caller already has them (a batch reuses them across scenarios;
-    ``pack.pack_model``).
+    ``schedule`` / ``trim`` / ``tables`` / ``booms``: the controller schedule, the trim point, the
+    rotor tables and the packed booms of ``cfg`` when the caller already has them (a batch reuses
+    them across scenarios; ``pack.pack_model``).
     """
     sim, sid = _as_sim(cfg)
     sid = scenario_id or sid or "adhoc"
@@ -163,7 +163,7 @@ def simulate_detailed(cfg, scenario_id: str | None = None, schedule=None,
         warnings.warn(f"hexfdi simulate: {problem}; import hexfdi first for reproducible "
                       "records", RuntimeWarning, stacklevel=2)
     with compile_progress(run_loop):  # a line on stderr while numba compiles (cold)
-        mp = pack.pack_model(sim, sid, schedule=schedule, trim=trim, tables=tables)
+        mp = pack.pack_model(sim, sid, schedule=schedule, trim=trim, tables=tables, booms=booms)
         rec, full, (code, step, idx, value) = pack.run_pack(mp)
     fs = float(sim.sensors.fs)
     status = "ok"

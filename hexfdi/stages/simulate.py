@@ -18,6 +18,10 @@ Trim cache (in-process): a batch job simulates many scenarios of one flight stat
 to 21 fault records per speed and weight), and the trim (a Newton solve on the quasi-steady
 BET vehicle, ~30 ms) reads only sim.vehicle, sim.rotor and the flight state, so
 ``trim_point`` solves it once per distinct value of those; a fresh solve gives the same bits.
+Likewise in-process: the rotor tables (``rotor_tables``, sim.rotor and the air density) and
+the packed booms (``boom_pack``: Ritz modes and their exact discretisation, sim.boom,
+sim.vehicle and the step, 18 ms a record before it was cached), which every record of a study
+shares.
 """
 
 from __future__ import annotations
@@ -39,8 +43,9 @@ from hexfdi.atomic import atomic_path
 from hexfdi.config import sim_params, to_dict
 from hexfdi.io import write_record
 from hexfdi.scenarios import scenario_metadata
-from hexfdi.sim import controller, quasi_steady
+from hexfdi.sim import boom, controller, quasi_steady
 from hexfdi.sim.controller import Schedule
+from hexfdi.sim.layout import VehicleLayout
 from hexfdi.sim.quasi_steady import QuasiSteadyVehicle
 from hexfdi.sim.simulate import simulate_detailed
 from hexfdi.sim.trim import TrimPoint, solve_trim
@@ -179,6 +184,7 @@ _TRIMS: dict[str, TrimPoint] = {}
 _TRIMS_MAX = 64
 _TABLES: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 _TABLES_MAX = 16
+_BOOMS: dict[str, boom.BoomPack] = {}
 
 
 def _cache_key(*parts) -> str:
@@ -198,6 +204,21 @@ def rotor_tables(sim) -> tuple[np.ndarray, np.ndarray]:
         _TABLES[key] = quasi_steady.rotor_tables(sim)
     rp, tab = _TABLES[key]
     return rp.copy(), tab.copy()
+
+
+def boom_pack(sim) -> boom.BoomPack:
+    """``boom.pack_boom`` of ``sim``'s booms at its step (Ritz modes and their exact
+    discretisation, about 18 ms) from the in-process cache when these booms, this vehicle and
+    this step were packed before; copies, so no caller shares arrays."""
+    dt = float(sim.integrator.dt)
+    key = _cache_key(sim.boom, sim.vehicle, dt)
+    if key not in _BOOMS:
+        if len(_BOOMS) >= _TABLES_MAX:
+            _BOOMS.clear()
+        _BOOMS[key] = boom.pack_boom(boom.BoomParams.from_config(sim.boom, sim.vehicle), dt,
+                                     VehicleLayout.from_config(sim.vehicle))
+    b = _BOOMS[key]
+    return boom.BoomPack(b.geom.copy(), b.modal.copy(), b.Phi.copy(), b.Gam.copy(), b.dt)
 
 
 def trim_point(sim) -> TrimPoint:
@@ -224,7 +245,8 @@ def run(cfg) -> int:
     sim = sim_params(cfg)
     # the SimConfig itself (simulate_detailed would convert cfg.sim once more) and its id
     res = simulate_detailed(sim, str(cfg.scenario.id), schedule=design_schedule(sim),
-                            trim=trim_point(sim), tables=rotor_tables(sim))
+                            trim=trim_point(sim), tables=rotor_tables(sim),
+                            booms=boom_pack(sim))
     out = Path(str(cfg.paths.output))
     meta = scenario_metadata(cfg)
     meta["status"] = res.status

@@ -193,3 +193,30 @@ def test_a_trim_from_the_stage_cache_gives_the_record_of_a_fresh_trim():
         pd.testing.assert_frame_equal(simulate_detailed(cfg, trim=tp).record, simulate(cfg))
     trim_point(sim_params(compose(base + ["sim.flight.weight=3.5"])))
     assert len(_TRIMS) == 2
+
+
+def test_booms_from_the_stage_cache_give_the_record_of_freshly_packed_booms():
+    from hexfdi.config import sim_params
+    from hexfdi.sim.simulate import simulate_detailed
+    from hexfdi.stages.simulate import _BOOMS, boom_pack
+
+    base = ["sim.duration=2", "sim/turbulence=light"]
+    a, b = (compose(base + [f"sim.flight.speed={v}"]) for v in (4.0, 7.0))
+    _BOOMS.clear()
+    first = boom_pack(sim_params(a))
+    cached = boom_pack(sim_params(b))  # same booms, vehicle and step: a cache hit
+    assert len(_BOOMS) == 1 and cached.Phi is not first.Phi
+    for cfg, bp in ((a, first), (b, cached)):
+        pd.testing.assert_frame_equal(simulate_detailed(cfg, booms=bp).record, simulate(cfg))
+    boom_pack(sim_params(compose(base + ["sim.boom.damping_ratio=0.05"])))
+    assert len(_BOOMS) == 2
+
+
+def test_booms_packed_for_another_step_are_refused():
+    from hexfdi.config import sim_params
+    from hexfdi.sim.simulate import simulate_detailed
+    from hexfdi.stages.simulate import boom_pack
+
+    other = boom_pack(sim_params(compose(["sim/numerics=reference"])))  # dt 2 ms, not 4 ms
+    with pytest.raises(ValueError, match=r"booms: packed for dt = 0\.002 s"):
+        simulate_detailed(compose(["sim.duration=1"]), booms=other)
