@@ -277,3 +277,28 @@ def test_compose_resolves_only_the_base_interpolations_and_gives_the_whole_resol
         comp._resolve_at(fast[0], comp._interpolations(fast[1]))
         assert pickle.dumps(fast[0]) == pickle.dumps(whole[0]), ovs
         assert str(compose(ovs).paths.study_dir) == str(whole[0].paths.study_dir)
+
+
+def test_plain_container_equals_omegaconfs_to_container():
+    # hashing.plain_container reads omegaconf's node storage; its result must be the one
+    # OmegaConf.to_container(resolve=True, throw_on_missing=False) gives, types included
+    import json
+
+    from omegaconf import OmegaConf
+
+    from hexfdi.config.hashing import plain_container
+    from hexfdi.scenarios import expand_grid
+
+    def typed(x):  # JSON alone would not tell 1 from 1.0 or True
+        return json.dumps(x, sort_keys=True, default=repr), repr(x)
+
+    grid = expand_grid(compose(["grid=table1"]).grid)
+    cfgs = [compose([*s.overrides(), "grid=table1"]) for s in grid[::60]]
+    cfgs += [compose(ovs) for ovs in (["sim/vehicle=octocopter"],
+                                      ["sim/numerics=reference", "sim/gust=one_minus_cosine"])]
+    cfgs.append(compose(["sim.duration=???"], validate_config=False))
+    raw = OmegaConf.create({"a": "${b}", "b": 2, "c": {"d": None, "e": "???"}, "f": [1, "${b}"]})
+    for cfg in [*cfgs, raw, raw.c, raw.f]:
+        want = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
+        assert typed(plain_container(cfg)) == typed(want)
+    assert plain_container(raw) == {"a": 2, "b": 2, "c": {"d": None, "e": "???"}, "f": [1, 2]}

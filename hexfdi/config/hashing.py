@@ -17,8 +17,48 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from hexfdi.config.schema import SimConfig
 
 
+class _InterpolationLeftError(Exception):
+    """A node still holds an interpolation: only omegaconf's own walk resolves it."""
+
+
+def _content(node: Any) -> Any:
+    """The plain value of ``node`` (a resolved tree's node), read off omegaconf's node storage."""
+    if isinstance(node, DictConfig):
+        if node._is_interpolation():
+            raise _InterpolationLeftError
+        if node._is_none():
+            return None
+        if node._is_missing():
+            return "???"
+        return {k: _content(v) for k, v in node._content.items()}
+    if isinstance(node, ListConfig):
+        if node._is_interpolation():
+            raise _InterpolationLeftError
+        if node._is_none():
+            return None
+        if node._is_missing():
+            return "???"
+        return [_content(v) for v in node._content]
+    if node._is_interpolation():
+        raise _InterpolationLeftError
+    return node._value()
+
+
+def plain_container(cfg: DictConfig | ListConfig) -> Any:
+    """``OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)``, about 4x faster on
+    a resolved tree (every composed config is; 1.5 against 6.1 ms for a Table 1 config): the
+    walk reads omegaconf's node storage directly instead of dereferencing each node through its
+    access path. A record's validation, hash and metadata convert its config two to three
+    times. A tree that still holds an interpolation goes through omegaconf's own walk.
+    tests/test_config.py compares the two on Table 1's configurations."""
+    try:
+        return _content(cfg)
+    except _InterpolationLeftError:
+        return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
+
+
 def to_dict(cfg: DictConfig) -> dict[str, Any]:
-    return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)  # type: ignore[return-value]
+    return plain_container(cfg)  # type: ignore[return-value]
 
 
 # Fields added to the sim section after records were first keyed by its hash, with the values
@@ -71,7 +111,7 @@ def config_hash(cfg: DictConfig | dict, section: str | None = None) -> str:
     fields of ``HASH_NEUTRAL_SIM_FIELDS`` are left out while they hold their old values."""
     d = cfg[section] if section else cfg  # of one section, only its own nodes are converted
     if isinstance(d, (DictConfig, ListConfig)):
-        d = OmegaConf.to_container(d, resolve=True, throw_on_missing=False)
+        d = plain_container(d)
     if section == "sim":
         d = _hash_view(d)
     elif section is None and isinstance(d, dict) and "sim" in d:

@@ -24,6 +24,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from hexfdi.config import schema
+from hexfdi.config.hashing import plain_container
 from hexfdi.config.schema import (
     Config,
     ConfigError,
@@ -145,7 +146,7 @@ def plain_view(cfg: Any) -> Any:
     """What the checks walk: a DictConfig (or ListConfig) as a :class:`_Plain` tree, resolved;
     anything else (a dataclass instance) as it is."""
     if OmegaConf.is_config(cfg):
-        return _plain(OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False))
+        return _plain(plain_container(cfg))
     return cfg
 
 

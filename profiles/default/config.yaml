@@ -11,3 +11,17 @@ latency-wait: 5           # seconds to wait for an output to appear (local disk)
 # programme, in a CBC subprocess, every time a job finishes; with 100-odd jobs of one thread
 # each on 2 cores it only spent CPU beside the jobs (issue 19; docs/timings.md)
 scheduler: greedy
+# Snakemake's own CPU beside the jobs (issue 19; docs/timings.md): it ran 47 s of the default
+# study's ~500 s on 2 cores. Two settings caused most of it:
+# - the job rate limiter (default 100/1s) re-runs the scheduler loop one timespan after each of
+#   its passes, and every job start or end begins another such chain: 3,107 passes for 36 jobs,
+#   each taking the sizes of every ready job's inputs (the monitor jobs wait with ~80 records
+#   each). 3 s cuts the passes by 3; jobs still start the moment a job ends (that wakes the loop
+#   too); the run may end up to 3 s after its last job (the pending timer).
+# - at each job's end Snakemake checksums every input once per output: a link or monitor job
+#   with 80 records in and 80 files out hashed 6,400 records (119,058 in the study). Records
+#   (75-160 kB) are written once under a content address (their config's key) and a relinked
+#   record reruns what follows by design (workflow/rules/simulate.smk), so only files up to
+#   64 KiB are checksummed: the model, decisions and index keep Snakemake's checksum triggers.
+max-jobs-per-timespan: 100/3s
+max-checksum-file-size: 65536
