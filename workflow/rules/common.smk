@@ -2,7 +2,6 @@
 # study plus one per distinct group selection of its scenarios (~1 s in all); the only file it
 # touches is .snakemake/hexfdi.lock (see "resuming after kill -9" below).
 import hashlib
-import importlib.util
 import json
 import math
 import shlex
@@ -112,11 +111,11 @@ TRACKING = bool(CFG.tracking.enabled)
 
 
 def stage_exists(module):
-    """Stages land issue by issue; the DAG includes only those whose module exists."""
-    try:
-        return importlib.util.find_spec(module) is not None
-    except ModuleNotFoundError:
-        return False
+    """Stages land issue by issue; the DAG includes only those whose module exists. Its file is
+    looked for beside the Snakefile: find_spec would import its packages (hexfdi.monitor's
+    pulls in the model code, 0.4 s of every parse)."""
+    path = REPO.joinpath(*module.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
 
 
 HAS = {
@@ -362,6 +361,27 @@ SIM_BATCHES = batches(SCENARIOS, config["sim_batch_seconds"])
 
 
 MONITOR_BATCHES = monitor_batches(SIM_BATCHES, config["monitor_batch"])
+
+# Longest simulate job first within a phase (LPT), so the last jobs to start are the short ones
+# and the two cores run out of simulations together. Jobs of equal priority started in the
+# greedy scheduler's arbitrary order, which changed from run to run: the 37 s job started last
+# in one fresh-clone run, beside an idle core. A job's cost in simulated seconds: its records'
+# durations plus SIM_RECORD_COST_S for each record's set-up and writing (~0.1 s at ~100x real
+# time; docs/timings.md). Priorities stay inside their phase's band: training jobs 50-59 (below
+# features and train, 60), the others 10-49 (above the monitor jobs, 0).
+SIM_RECORD_COST_S = 10.0
+
+
+def sim_priority(group):
+    """Snakemake priority of a simulate job: its phase's base, plus its share of the phase's
+    largest job cost (sim_cost) over the band."""
+    base, band = (50, 9) if group[0].phase == "train" else (10, 39)
+    same = [g for _, g in SIM_BATCHES if (g[0].phase == "train") == (group[0].phase == "train")]
+    return base + round(band * sim_cost(group) / max(sim_cost(g) for g in same))
+
+
+def sim_cost(group):
+    return sum(s.duration for s in group) + SIM_RECORD_COST_S * len(group)
 
 
 def runtime_min(seconds, attempt=1):

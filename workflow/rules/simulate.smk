@@ -33,9 +33,9 @@ for _name, _group in SIM_BATCHES:
             f"simulate_{_name}"
         # training records first (features and train wait for them), then the test records,
         # before any monitor job (priority 0): a monitor job fills a core only when no
-        # simulation is left to start, so the last simulations never run beside an idle core
-        # (docs/timings.md)
-        priority: 50 if _group[0].phase == "train" else 10
+        # simulation is left to start, so the last simulations never run beside an idle core;
+        # within a phase the longest job first (common.smk, sim_priority; docs/timings.md)
+        priority: sim_priority(_group)
         output:
             # the shared store (common.smk, "Content-addressed simulations"); the file name
             # is the config, so params need not repeat it
