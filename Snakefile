@@ -50,6 +50,16 @@ onstart:
         lock_study()
 
 
+# the run ends with its last job, not with the scheduler's pending re-evaluation timer
+# (common.smk, cancel_reevaluation_timers; profiles/default/config.yaml)
+onsuccess:
+    cancel_reevaluation_timers()
+
+
+onerror:
+    cancel_reevaluation_timers()
+
+
 rule all:
     input:
         final_targets(),

@@ -270,3 +270,38 @@ def test_html_report_opens_on_the_study_and_sorts_figures_by_number(smoke_run, t
     assert "hexfdi study" in html and "smoke" in html  # workflow/report/workflow.rst
     figs = re.findall(r"Fig\. (\d+[a-z]?)", html)
     assert figs and all(len(re.match(r"\d+", f).group()) == 2 for f in figs), figs[:10]
+
+
+def _common_smk_function(name):
+    """A self-contained top-level function of workflow/rules/common.smk, executed on its own."""
+    import ast
+
+    tree = ast.parse((REPO / "workflow/rules/common.smk").read_text())  # no rules: plain Python
+    fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == name)
+    ns: dict = {}
+    exec(compile(ast.Module([fn], type_ignores=[]), "common.smk", "exec"), ns)
+    return ns[name]
+
+
+def test_only_the_schedulers_reevaluation_timers_are_cancelled_at_the_end_of_a_run():
+    import threading
+
+    cancel = _common_smk_function("cancel_reevaluation_timers")
+
+    class JobScheduler:  # Snakemake's spelling of the method that makes these timers
+        def _schedule_reevalutation(self, delay):
+            t = threading.Timer(delay, lambda: None)
+            t.start()
+            return t
+
+    pending = JobScheduler()._schedule_reevalutation(600.0)
+    other = threading.Timer(600.0, lambda: None)
+    other.start()
+    try:
+        cancel()
+        pending.join(timeout=10.0)
+        assert not pending.is_alive()  # the interpreter no longer waits for it at exit
+        assert other.is_alive()
+    finally:
+        other.cancel()
+        pending.cancel()

@@ -16,12 +16,12 @@ scheduler: greedy
 # - the job rate limiter (default 100/1s) re-runs the scheduler loop one timespan after each of
 #   its passes, and every job start or end begins another such chain: 3,107 passes for 36 jobs,
 #   each taking the sizes of every ready job's inputs (the monitor jobs wait with ~80 records
-#   each). 3 s cuts the passes by 3; jobs still start the moment a job ends (that wakes the loop
-#   too); the run may end up to 3 s after its last job (the pending timer).
+#   each). 5 s cuts the passes by 5; jobs still start the moment a job ends (that wakes the
+#   loop too), and the pending timer is cancelled when the run is over (Snakefile, onsuccess).
 # - at each job's end Snakemake checksums every input once per output: a link or monitor job
 #   with 80 records in and 80 files out hashed 6,400 records (119,058 in the study). Records
 #   (75-160 kB) are written once under a content address (their config's key) and a relinked
 #   record reruns what follows by design (workflow/rules/simulate.smk), so only files up to
 #   64 KiB are checksummed: the model, decisions and index keep Snakemake's checksum triggers.
-max-jobs-per-timespan: 100/3s
+max-jobs-per-timespan: 100/5s
 max-checksum-file-size: 65536

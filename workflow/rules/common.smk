@@ -356,6 +356,22 @@ def hydra_list(items):
 INDEX_ARGS = f"{STUDY_ARGS} {shlex.quote(f'grid.overrides={hydra_list(STUDY_OVERRIDES)}')}"
 
 
+def cancel_reevaluation_timers():
+    """Cancel the scheduler's pending re-evaluation timers once the run is over. Snakemake's job
+    rate limiter re-runs its scheduler loop one timespan after each pass (a threading.Timer);
+    the interpreter waits for such a timer at exit, so a run ended up to a timespan after its
+    last job (measured: 2.0 s more between the last job and the exit with a 3 s timespan than
+    with 1 s). Only timers made by JobScheduler._schedule_reevalutation (Snakemake's spelling)
+    are cancelled; a cancelled timer's thread ends at once without releasing the loop."""
+    import threading
+
+    for t in threading.enumerate():
+        fn = getattr(t, "function", None)
+        if isinstance(t, threading.Timer) and "_schedule_reevalutation" in getattr(
+                fn, "__qualname__", ""):
+            t.cancel()
+
+
 # ------------------------------------------------------------------ batches
 SIM_BATCHES = batches(SCENARIOS, config["sim_batch_seconds"])
 
