@@ -23,25 +23,17 @@ class _InterpolationLeftError(Exception):
 
 def _content(node: Any) -> Any:
     """The plain value of ``node`` (a resolved tree's node), read off omegaconf's node storage."""
-    if isinstance(node, DictConfig):
-        if node._is_interpolation():
-            raise _InterpolationLeftError
-        if node._is_none():
-            return None
-        if node._is_missing():
-            return "???"
-        return {k: _content(v) for k, v in node._content.items()}
-    if isinstance(node, ListConfig):
-        if node._is_interpolation():
-            raise _InterpolationLeftError
-        if node._is_none():
-            return None
-        if node._is_missing():
-            return "???"
-        return [_content(v) for v in node._content]
     if node._is_interpolation():
         raise _InterpolationLeftError
-    return node._value()
+    if not isinstance(node, (DictConfig, ListConfig)):
+        return node._value()
+    if node._is_none():
+        return None
+    if node._is_missing():
+        return "???"
+    if isinstance(node, DictConfig):
+        return {k: _content(v) for k, v in node._content.items()}
+    return [_content(v) for v in node._content]
 
 
 def plain_container(cfg: DictConfig | ListConfig) -> Any:
