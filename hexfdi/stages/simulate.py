@@ -181,10 +181,9 @@ def design_schedule(sim) -> Schedule:
 
 
 _TRIMS: dict[str, TrimPoint] = {}
-_TRIMS_MAX = 64
 _TABLES: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-_TABLES_MAX = 16
 _BOOMS: dict[str, boom.BoomPack] = {}
+_TRIMS_MAX, _TABLES_MAX, _BOOMS_MAX = 64, 16, 16  # entries before a cache clears
 
 
 def _cache_key(*parts) -> str:
@@ -193,45 +192,42 @@ def _cache_key(*parts) -> str:
                        for p in parts], sort_keys=True, default=str)
 
 
+def _cached(store: dict, limit: int, key: str, build):
+    """A deep copy of ``store[key]``, built by ``build()`` on a miss (the store cleared when it
+    holds ``limit`` entries): no caller shares arrays with the cache or with another caller."""
+    if key not in store:
+        if len(store) >= limit:
+            store.clear()
+        store[key] = build()
+    return copy.deepcopy(store[key])
+
+
 def rotor_tables(sim) -> tuple[np.ndarray, np.ndarray]:
     """``quasi_steady.rotor_tables(sim)`` (the rotor's packed parameters and quadrature tables,
     7–8 ms to build) from the in-process cache when this rotor and air density were built
-    before; copies, so no caller shares arrays."""
-    key = _cache_key(sim.rotor, float(sim.vehicle.rho))
-    if key not in _TABLES:
-        if len(_TABLES) >= _TABLES_MAX:
-            _TABLES.clear()
-        _TABLES[key] = quasi_steady.rotor_tables(sim)
-    rp, tab = _TABLES[key]
-    return rp.copy(), tab.copy()
+    before."""
+    return _cached(_TABLES, _TABLES_MAX, _cache_key(sim.rotor, float(sim.vehicle.rho)),
+                   lambda: quasi_steady.rotor_tables(sim))
 
 
 def boom_pack(sim) -> boom.BoomPack:
     """``boom.pack_boom`` of ``sim``'s booms at its step (Ritz modes and their exact
     discretisation, about 18 ms) from the in-process cache when these booms, this vehicle and
-    this step were packed before; copies, so no caller shares arrays."""
+    this step were packed before."""
     dt = float(sim.integrator.dt)
-    key = _cache_key(sim.boom, sim.vehicle, dt)
-    if key not in _BOOMS:
-        if len(_BOOMS) >= _TABLES_MAX:
-            _BOOMS.clear()
-        _BOOMS[key] = boom.pack_boom(boom.BoomParams.from_config(sim.boom, sim.vehicle), dt,
-                                     VehicleLayout.from_config(sim.vehicle))
-    b = _BOOMS[key]
-    return boom.BoomPack(b.geom.copy(), b.modal.copy(), b.Phi.copy(), b.Gam.copy(), b.dt)
+    return _cached(_BOOMS, _BOOMS_MAX, _cache_key(sim.boom, sim.vehicle, dt),
+                   lambda: boom.pack_boom(boom.BoomParams.from_config(sim.boom, sim.vehicle), dt,
+                                          VehicleLayout.from_config(sim.vehicle)))
 
 
 def trim_point(sim) -> TrimPoint:
     """The trim of ``sim`` (what ``pack.pack_model`` solves), from the in-process cache when this
-    vehicle, rotor and flight state were trimmed before; a copy, so no caller shares arrays."""
+    vehicle, rotor and flight state were trimmed before."""
     f = sim.flight
     key = _cache_key(sim.vehicle, sim.rotor, float(f.weight), float(f.speed), float(f.heading))
-    if key not in _TRIMS:
-        if len(_TRIMS) >= _TRIMS_MAX:
-            _TRIMS.clear()
-        qs = QuasiSteadyVehicle(sim, float(f.weight), tables=rotor_tables(sim))
-        _TRIMS[key] = solve_trim(qs, float(f.speed), float(f.heading))
-    return copy.deepcopy(_TRIMS[key])
+    return _cached(_TRIMS, _TRIMS_MAX, key, lambda: solve_trim(
+        QuasiSteadyVehicle(sim, float(f.weight), tables=rotor_tables(sim)),
+        float(f.speed), float(f.heading)))
 
 
 # ------------------------------------------------------------------------------------------------

@@ -388,16 +388,22 @@ MONITOR_BATCHES = monitor_batches(SIM_BATCHES, config["monitor_batch"])
 SIM_RECORD_COST_S = 10.0
 
 
+def sim_cost(group):
+    return sum(s.duration for s in group) + SIM_RECORD_COST_S * len(group)
+
+
+_MAX_SIM_COST = {}  # the largest job cost of the training jobs (True) and of the others (False)
+for _g in (g for _, g in SIM_BATCHES):
+    _MAX_SIM_COST[_g[0].phase == "train"] = max(_MAX_SIM_COST.get(_g[0].phase == "train", 0.0),
+                                                sim_cost(_g))
+
+
 def sim_priority(group):
     """Snakemake priority of a simulate job: its phase's base, plus its share of the phase's
     largest job cost (sim_cost) over the band."""
-    base, band = (50, 9) if group[0].phase == "train" else (10, 39)
-    same = [g for _, g in SIM_BATCHES if (g[0].phase == "train") == (group[0].phase == "train")]
-    return base + round(band * sim_cost(group) / max(sim_cost(g) for g in same))
-
-
-def sim_cost(group):
-    return sum(s.duration for s in group) + SIM_RECORD_COST_S * len(group)
+    train = group[0].phase == "train"
+    base, band = (50, 9) if train else (10, 39)
+    return base + round(band * sim_cost(group) / _MAX_SIM_COST[train])
 
 
 def runtime_min(seconds, attempt=1):
